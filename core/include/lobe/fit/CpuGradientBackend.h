@@ -1,0 +1,35 @@
+#pragma once
+// The CPU GradientBackend: TBB over the texels of a batch, and per texel a
+// chunked, auto-vectorised sample loop (float by default, double on request).
+
+#include <memory>
+#include <vector>
+
+#include "lobe/fit/GradientBackend.h"
+
+namespace lobe {
+
+enum class Precision { Float, Double };
+
+class CpuGradientBackend final : public GradientBackend {
+ public:
+  explicit CpuGradientBackend(Precision precision = Precision::Float);
+  ~CpuGradientBackend() override;
+
+  std::string name() const override;
+  void bind(const Btf& btf, const ParameterLayout& layout) override;
+  void evaluate(std::span<const EvalItem> items, BlockMask gradientBlocks) override;
+  void muSystems(std::span<const MuSystemItem> items) override;
+
+  // Floating-point operations of one evaluation with the full gradient, from the
+  // explicit count in CpuGradientBackend.cpp (used by bench/ for GFLOP/s).
+  static double flopsPerEvaluation(int K, const ParameterLayout& layout);
+
+  struct Data;
+
+ private:
+  Precision precision_;
+  std::unique_ptr<Data> data_;
+};
+
+}  // namespace lobe

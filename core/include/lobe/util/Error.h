@@ -1,0 +1,22 @@
+#pragma once
+// Typed errors for expected failures (STYLE.md): caught at the CLI/UI boundary
+// and turned into one line that names the file and the problem.
+
+#include <stdexcept>
+#include <string>
+
+namespace lobe {
+
+// Bad usage or bad input: CLI exit code 2 (CLI.md).
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The work failed (I/O, cancelled fit): CLI exit code 1.
+class WorkError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace lobe
