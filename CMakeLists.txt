@@ -27,6 +27,11 @@ find_package(nlohmann_json 3.10 REQUIRED)
 add_library(lobe_warnings INTERFACE)
 add_library(lobe::warnings ALIAS lobe_warnings)
 target_compile_options(lobe_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local)
+# GCC 12 with -march=native on AVX-512 machines reports false -Wmaybe-uninitialized
+# inside Eigen's vectorised double kernels (avx512fintrin.h); GCC 13 no longer does.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(lobe_warnings INTERFACE -Wno-maybe-uninitialized)
+endif()
 
 # Optimisation flags shared by every target that runs numerical kernels.
 add_library(lobe_arch INTERFACE)

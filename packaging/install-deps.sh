@@ -3,11 +3,14 @@
 # Idempotent, non-interactive, runs `apt-get update` once. Run as root (or via sudo).
 set -euo pipefail
 
+# OpenImageIO's CMake config references /usr/bin/iconvert and the OpenCV headers,
+# so openimageio-tools and libopencv-core-dev are needed for find_package(OpenImageIO).
 PACKAGES=(
   build-essential cmake pkg-config git
   libeigen3-dev libtbb-dev liblbfgsb-dev
   libopenimageio-dev libopenexr-dev libimath-dev
   nlohmann-json3-dev
+  openimageio-tools libopencv-core-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format
 )

@@ -27,9 +27,9 @@ double infNorm(const std::vector<double>& g) {
 // Central differences with h = 1e-6 (1 + |x_i|), Richardson-extrapolated with h/2.
 // Truncation error is O(h^4 f^(5)); that matters near the Eq. (12) guard, where
 // derivatives of psi grow like 1/eps^k (eps = 1e-3): h^4 / eps^5 = 1e-9, whereas a
-// plain central difference (h^2 / eps^3 = 1e-3) would be too coarse there. Rounding: each f is a sum of
-// 3K terms with relative error about 3K * 1.1e-16 < 1e-13 for K <= 100, so the
-// difference quotient carries an absolute noise of at most 1e-13 |f| / h (2e-13 after extrapolation). We allow
+// plain central difference (h^2 / eps^3 = 1e-3) would be too coarse there. Rounding: each f is a
+// sum of 3K terms with relative error about 3K * 1.1e-16 < 1e-13 for K <= 100, so the difference
+// quotient carries an absolute noise of at most 1e-13 |f| / h (2e-13 after extrapolation). We allow
 // that noise plus 1e-6 relative to max(|g_i|, 1e-2 ||g||_inf); a wrong factor,
 // sign or missing term errs by O(1) relative and fails.
 void expectGradientMatchesFiniteDifferences(const ParameterLayout& L, std::vector<double> x,
@@ -60,7 +60,8 @@ TEST(SrbfGradient, MatchesFiniteDifferencesAtRandomPoints) {
   for (int seed = 1; seed <= 5; ++seed) {
     const ParameterLayout L{3, 3};
     const Btf btf = randomBtf(1, randomSampling(6, 5, 80.0, seed), seed);
-    expectGradientMatchesFiniteDifferences(L, randomParameters(L, 100 + seed, 0.5, 4.0), btf, "random");
+    expectGradientMatchesFiniteDifferences(L, randomParameters(L, 100 + seed, 0.5, 4.0), btf,
+                                           "random");
   }
 }
 
@@ -92,7 +93,8 @@ TEST(SrbfGradient, MatchesFiniteDifferencesAtGrazingAngles) {
   std::vector<Direction> dirs;
   for (int i = 0; i < 6; ++i) dirs.push_back(Direction::fromDegrees(89.0, 60.0 * i + 7.0));
   const Btf btf = randomBtf(1, Sampling(dirs, dirs), 21);
-  expectGradientMatchesFiniteDifferences(L, randomParameters(L, 22, 0.5, 4.0), btf, "grazing 89 deg");
+  expectGradientMatchesFiniteDifferences(L, randomParameters(L, 22, 0.5, 4.0), btf,
+                                         "grazing 89 deg");
 }
 
 TEST(SrbfGradient, MatchesFiniteDifferencesNearDegenerateParameterization) {
@@ -102,9 +104,12 @@ TEST(SrbfGradient, MatchesFiniteDifferencesNearDegenerateParameterization) {
   // alpha_1 l + alpha_2 v near zero: (1, -1) for l = v (an exact zero at pair 0),
   // a tiny pair, and (0.5, 0.5) which vanishes for l = -v (not in the hemisphere,
   // but close at grazing).
-  x[L.alpha(0, 0)] = 1.0;  x[L.alpha(0, 1)] = -1.0;
-  x[L.alpha(1, 0)] = 2e-3; x[L.alpha(1, 1)] = -1e-3;
-  x[L.alpha(2, 0)] = 0.5;  x[L.alpha(2, 1)] = 0.5;
+  x[L.alpha(0, 0)] = 1.0;
+  x[L.alpha(0, 1)] = -1.0;
+  x[L.alpha(1, 0)] = 2e-3;
+  x[L.alpha(1, 1)] = -1e-3;
+  x[L.alpha(2, 0)] = 0.5;
+  x[L.alpha(2, 1)] = 0.5;
   expectGradientMatchesFiniteDifferences(L, x, btf, "degenerate Eq. (12)");
 }
 
@@ -132,7 +137,8 @@ TEST(SrbfGradient, ValueNeverOverflowsAtNegativeBandwidths) {
   }
   const auto rho = model::evaluate(L, x.data(), Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitZ());
   EXPECT_TRUE(rho.allFinite());
-  EXPECT_NEAR(rho[0], 1e6 * std::exp(model::kExponentMax), 1e6 * std::exp(model::kExponentMax) * 1e-12);
+  EXPECT_NEAR(rho[0], 1e6 * std::exp(model::kExponentMax),
+              1e6 * std::exp(model::kExponentMax) * 1e-12);
 }
 
 // The float kernel (and the double kernel) of the CPU backend against the reference.
@@ -141,18 +147,19 @@ void expectBackendMatchesReference(Precision precision, double fTol, double gTol
   const Sampling sampling = randomSampling(23, 19, 85.0, 41);  // 437 pairs: two chunks and a tail
   const Btf btf = randomBtf(4, sampling, 42);
   CpuGradientBackend backend(precision);
-  backend.bind(btf, L);
+  backend.bind(btf);
   for (int t = 0; t < btf.texelCount(); ++t) {
     auto x = randomParameters(L, 50 + t, -8.0, 32.0);
     if (t == 3) {  // extremes: a degenerate alpha pair and a bandwidth at the bound
-      x[L.alpha(0, 0)] = 1.0; x[L.alpha(0, 1)] = -1.0;
+      x[L.alpha(0, 0)] = 1.0;
+      x[L.alpha(0, 1)] = -1.0;
       x[L.lambda(2, 1)] = 32.0;
     }
     std::vector<double> gRef(L.size()), g(L.size());
     const double fRef = model::objective(L, x.data(), sampling, btf.abrdf(t), gRef.data());
     double f = 0.0;
     EvalItem item{t, x.data(), &f, g.data()};
-    backend.evaluate({&item, 1}, BlockMask::all());
+    backend.evaluate(L, {&item, 1}, BlockMask::all());
     EXPECT_NEAR(f, fRef, fTol * fRef) << "texel " << t;
     const double gInf = infNorm(gRef);
     for (int i = 0; i < L.size(); ++i)
@@ -181,18 +188,20 @@ TEST(CpuGradientBackend, MaskedBlocksOnlyWriteTheirGradient) {
   const Sampling sampling = randomSampling(7, 7, 75.0, 61);
   const Btf btf = randomBtf(1, sampling, 62);
   CpuGradientBackend backend;
-  backend.bind(btf, L);
+  backend.bind(btf);
   const auto x = randomParameters(L, 63);
   std::vector<double> gAll(L.size()), gLambda(L.size(), 123.0);
   double f1 = 0, f2 = 0;
   EvalItem a{0, x.data(), &f1, gAll.data()}, b{0, x.data(), &f2, gLambda.data()};
-  backend.evaluate({&a, 1}, BlockMask::all());
-  backend.evaluate({&b, 1}, BlockMask::of(Block::Lambda));
+  backend.evaluate(L, {&a, 1}, BlockMask::all());
+  backend.evaluate(L, {&b, 1}, BlockMask::of(Block::Lambda));
   EXPECT_EQ(f1, f2);
   for (int i = 0; i < L.size(); ++i) {
     const bool inLambda = i >= L.lambdaOffset() && i < L.alphaOffset();
-    if (inLambda) EXPECT_EQ(gLambda[i], gAll[i]);
-    else EXPECT_EQ(gLambda[i], 123.0);
+    if (inLambda)
+      EXPECT_EQ(gLambda[i], gAll[i]);
+    else
+      EXPECT_EQ(gLambda[i], 123.0);
   }
 }
 
@@ -202,13 +211,14 @@ TEST(CpuGradientBackend, MuSystemReproducesTheObjective) {
   const Sampling sampling = randomSampling(9, 8, 75.0, 71);
   const Btf btf = randomBtf(1, sampling, 72);
   CpuGradientBackend backend(Precision::Double);
-  backend.bind(btf, L);
+  backend.bind(btf);
   const auto x = randomParameters(L, 73);
   std::vector<double> A(L.J * L.J), B(L.J * 3);
   MuSystemItem item{0, x.data(), A.data(), B.data()};
-  backend.muSystems({&item, 1});
+  backend.muSystems(L, {&item, 1});
   double rr = 0.0;
-  for (int k = 0; k < sampling.pairCount() * 3; ++k) rr += double(btf.abrdf(0)[k]) * btf.abrdf(0)[k];
+  for (int k = 0; k < sampling.pairCount() * 3; ++k)
+    rr += double(btf.abrdf(0)[k]) * btf.abrdf(0)[k];
   double e = rr;
   for (int c = 0; c < 3; ++c)
     for (int j = 0; j < L.J; ++j) {

@@ -28,6 +28,8 @@ std::vector<Direction> Sampling::ubo2003Directions() {
   return dirs;
 }
 
-Sampling Sampling::ubo2003() { return Sampling(ubo2003Directions(), ubo2003Directions()); }
+Sampling Sampling::ubo2003() {
+  return Sampling(ubo2003Directions(), ubo2003Directions());
+}
 
 }  // namespace lobe

@@ -15,7 +15,6 @@ namespace lobe {
 // The bound data, transposed to structure-of-arrays so that the sample loops
 // vectorise: directions and weights per pair, and rho per texel and channel.
 struct CpuGradientBackend::Data {
-  ParameterLayout layout;
   int K = 0;
   std::vector<float> lx, ly, lz, vx, vy, vz, w;
   std::vector<float> rho;  // texel-major: [t][c][k]
@@ -29,8 +28,12 @@ namespace {
 // Samples per chunk: the per-chunk arrays (psi, G, exponents) stay in L1/L2.
 constexpr int kChunk = 256;
 
-inline float expOf(float x) { return model::fastExp(x); }
-inline double expOf(double x) { return std::exp(x); }
+inline float expOf(float x) {
+  return model::fastExp(x);
+}
+inline double expOf(double x) {
+  return std::exp(x);
+}
 
 // One texel's parameters, unpacked into the kernel's precision.
 template <class T>
@@ -38,13 +41,19 @@ struct Unpacked {
   int J, Np;
   std::vector<T> mu, xh, invNorm, lambda, alpha;
   Unpacked(const ParameterLayout& L, const double* x)
-      : J(L.J), Np(L.Np), mu(3 * J), xh(3 * J * Np), invNorm(J * Np), lambda(J * Np), alpha(2 * Np) {
+      : J(L.J),
+        Np(L.Np),
+        mu(3 * J),
+        xh(3 * J * Np),
+        invNorm(J * Np),
+        lambda(J * Np),
+        alpha(2 * Np) {
     for (int j = 0; j < J; ++j) {
       for (int c = 0; c < 3; ++c) mu[3 * j + c] = T(x[L.mu(j, c)]);
       for (int n = 0; n < Np; ++n) {
         const double* xi = x + L.xi(j, n);
-        const double norm =
-            std::max(std::sqrt(xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2]), model::kCentreNormMin);
+        const double norm = std::max(std::sqrt(xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2]),
+                                     model::kCentreNormMin);
         for (int a = 0; a < 3; ++a) xh[3 * (j * Np + n) + a] = T(xi[a] / norm);
         invNorm[j * Np + n] = T(1.0 / norm);
         lambda[j * Np + n] = T(x[L.lambda(j, n)]);
@@ -64,9 +73,15 @@ struct Scratch {
   std::vector<T> RG;
   void resize(int J, int Np) {
     const std::size_t pn = std::size_t(Np) * kChunk, jn = std::size_t(J) * kChunk;
-    px.resize(pn); py.resize(pn); pz.resize(pn); inv.resize(pn);
-    qx.resize(pn); qy.resize(pn); qz.resize(pn);
-    e.resize(jn); G.resize(jn);
+    px.resize(pn);
+    py.resize(pn);
+    pz.resize(pn);
+    inv.resize(pn);
+    qx.resize(pn);
+    qy.resize(pn);
+    qz.resize(pn);
+    e.resize(jn);
+    G.resize(jn);
     r.resize(3 * kChunk);
     RG.resize(kChunk);
   }
@@ -75,19 +90,26 @@ struct Scratch {
 // psi_n of Eq. (12), with the guard of ModelConstants.h, for samples [base, base + m).
 // FLOPs per sample and variate: 6 (u) + 6 (s^2) + 2 (sqrt, div) + 3 = 17.
 template <class T>
-void computePsi(const CpuGradientBackend::Data& d, const Unpacked<T>& p, int base, int m, Scratch<T>& s) {
+void computePsi(const CpuGradientBackend::Data& d, const Unpacked<T>& p, int base, int m,
+                Scratch<T>& s) {
   const T eps2 = T(model::kPsiEpsilon * model::kPsiEpsilon);
   for (int n = 0; n < p.Np; ++n) {
     const T a1 = p.alpha[2 * n], a2 = p.alpha[2 * n + 1];
-    T* px = s.px.data() + n * kChunk; T* py = s.py.data() + n * kChunk;
-    T* pz = s.pz.data() + n * kChunk; T* iv = s.inv.data() + n * kChunk;
+    T* px = s.px.data() + n * kChunk;
+    T* py = s.py.data() + n * kChunk;
+    T* pz = s.pz.data() + n * kChunk;
+    T* iv = s.inv.data() + n * kChunk;
     const float *lx = d.lx.data() + base, *ly = d.ly.data() + base, *lz = d.lz.data() + base;
     const float *vx = d.vx.data() + base, *vy = d.vy.data() + base, *vz = d.vz.data() + base;
 #pragma omp simd
     for (int i = 0; i < m; ++i) {
-      const T ux = a1 * lx[i] + a2 * vx[i], uy = a1 * ly[i] + a2 * vy[i], uz = a1 * lz[i] + a2 * vz[i];
+      const T ux = a1 * lx[i] + a2 * vx[i], uy = a1 * ly[i] + a2 * vy[i],
+              uz = a1 * lz[i] + a2 * vz[i];
       const T is = T(1) / std::sqrt(ux * ux + uy * uy + uz * uz + eps2);
-      px[i] = ux * is; py[i] = uy * is; pz[i] = uz * is; iv[i] = is;
+      px[i] = ux * is;
+      py[i] = uy * is;
+      pz[i] = uz * is;
+      iv[i] = is;
     }
   }
 }
@@ -105,9 +127,11 @@ void computeLobes(const Unpacked<T>& p, int m, Scratch<T>& s) {
     for (int n = 0; n < p.Np; ++n) {
       const T* xh = p.xh.data() + 3 * (j * p.Np + n);
       const T lam = p.lambda[j * p.Np + n];
-      const T *px = s.px.data() + n * kChunk, *py = s.py.data() + n * kChunk, *pz = s.pz.data() + n * kChunk;
+      const T *px = s.px.data() + n * kChunk, *py = s.py.data() + n * kChunk,
+              *pz = s.pz.data() + n * kChunk;
 #pragma omp simd
-      for (int i = 0; i < m; ++i) e[i] += lam * (px[i] * xh[0] + py[i] * xh[1] + pz[i] * xh[2] - T(1));
+      for (int i = 0; i < m; ++i)
+        e[i] += lam * (px[i] * xh[0] + py[i] * xh[1] + pz[i] * xh[2] - T(1));
     }
 #pragma omp simd
     for (int i = 0; i < m; ++i) G[i] = expOf(std::min(e[i], eMax));
@@ -115,8 +139,8 @@ void computeLobes(const Unpacked<T>& p, int m, Scratch<T>& s) {
 }
 
 template <class T>
-void evaluateTexel(const CpuGradientBackend::Data& d, const EvalItem& item, BlockMask mask, Scratch<T>& s) {
-  const ParameterLayout& L = d.layout;
+void evaluateTexel(const CpuGradientBackend::Data& d, const ParameterLayout& L,
+                   const EvalItem& item, BlockMask mask, Scratch<T>& s) {
   const Unpacked<T> p(L, item.x);
   const int J = L.J, Np = L.Np, K = d.K;
   const bool wantMu = item.g && mask.has(Block::Mu);
@@ -126,7 +150,8 @@ void evaluateTexel(const CpuGradientBackend::Data& d, const EvalItem& item, Bloc
   const bool wantNonlinear = wantXi || wantLambda || wantAlpha;
   const T eMax = T(model::kExponentMax);
 
-  std::vector<double> gMu(3 * J, 0.0), gLambda(J * Np, 0.0), gS(3 * J * Np, 0.0), gAlpha(2 * Np, 0.0);
+  std::vector<double> gMu(3 * J, 0.0), gLambda(J * Np, 0.0), gS(3 * J * Np, 0.0),
+      gAlpha(2 * Np, 0.0);
   double E = 0.0;
   const float* rho[3] = {d.rhoOf(item.texel, 0), d.rhoOf(item.texel, 1), d.rhoOf(item.texel, 2)};
 
@@ -172,8 +197,14 @@ void evaluateTexel(const CpuGradientBackend::Data& d, const EvalItem& item, Bloc
       if (wantMu) {  // dE/dmu_jc = sum 2 w r_c G_j: 2 FLOPs per sample and channel
         T a0 = 0, a1 = 0, a2 = 0;
 #pragma omp simd reduction(+ : a0, a1, a2)
-        for (int i = 0; i < m; ++i) { a0 += r0[i] * G[i]; a1 += r1[i] * G[i]; a2 += r2[i] * G[i]; }
-        gMu[3 * j] += 2.0 * a0; gMu[3 * j + 1] += 2.0 * a1; gMu[3 * j + 2] += 2.0 * a2;
+        for (int i = 0; i < m; ++i) {
+          a0 += r0[i] * G[i];
+          a1 += r1[i] * G[i];
+          a2 += r2[i] * G[i];
+        }
+        gMu[3 * j] += 2.0 * a0;
+        gMu[3 * j + 1] += 2.0 * a1;
+        gMu[3 * j + 2] += 2.0 * a2;
       }
       if (!wantNonlinear) continue;
       // dE/d(exponent_j) = 2 sum_c w r_c mu_jc G_j, zero where the cap is active: 7 FLOPs.
@@ -186,30 +217,42 @@ void evaluateTexel(const CpuGradientBackend::Data& d, const EvalItem& item, Bloc
         const int jn = j * Np + n;
         const T* xh = p.xh.data() + 3 * jn;
         const T lam = p.lambda[jn];
-        const T *px = s.px.data() + n * kChunk, *py = s.py.data() + n * kChunk, *pz = s.pz.data() + n * kChunk;
+        const T *px = s.px.data() + n * kChunk, *py = s.py.data() + n * kChunk,
+                *pz = s.pz.data() + n * kChunk;
         // Per sample: 6 (dot - 1) + 2 (lambda sum) + 6 (centre sums) = 14 FLOPs.
         T sl = 0, sx = 0, sy = 0, sz = 0;
 #pragma omp simd reduction(+ : sl, sx, sy, sz)
         for (int i = 0; i < m; ++i) {
           sl += RG[i] * (px[i] * xh[0] + py[i] * xh[1] + pz[i] * xh[2] - T(1));
-          sx += RG[i] * px[i]; sy += RG[i] * py[i]; sz += RG[i] * pz[i];
+          sx += RG[i] * px[i];
+          sy += RG[i] * py[i];
+          sz += RG[i] * pz[i];
         }
         gLambda[jn] += sl;
-        gS[3 * jn] += sx; gS[3 * jn + 1] += sy; gS[3 * jn + 2] += sz;
+        gS[3 * jn] += sx;
+        gS[3 * jn + 1] += sy;
+        gS[3 * jn + 2] += sz;
         if (wantAlpha) {  // dE/dpsi_n += RG lambda xiHat: 7 FLOPs per sample
           const T cx = lam * xh[0], cy = lam * xh[1], cz = lam * xh[2];
-          T *qx = s.qx.data() + n * kChunk, *qy = s.qy.data() + n * kChunk, *qz = s.qz.data() + n * kChunk;
+          T *qx = s.qx.data() + n * kChunk, *qy = s.qy.data() + n * kChunk,
+            *qz = s.qz.data() + n * kChunk;
 #pragma omp simd
-          for (int i = 0; i < m; ++i) { qx[i] += RG[i] * cx; qy[i] += RG[i] * cy; qz[i] += RG[i] * cz; }
+          for (int i = 0; i < m; ++i) {
+            qx[i] += RG[i] * cx;
+            qy[i] += RG[i] * cy;
+            qz[i] += RG[i] * cz;
+          }
         }
       }
     }
     if (wantAlpha) {
       // dpsi/du = (I - psi psi^T) / s, u = alpha_1 l + alpha_2 v: 23 FLOPs per sample and variate.
       for (int n = 0; n < Np; ++n) {
-        const T *px = s.px.data() + n * kChunk, *py = s.py.data() + n * kChunk, *pz = s.pz.data() + n * kChunk;
+        const T *px = s.px.data() + n * kChunk, *py = s.py.data() + n * kChunk,
+                *pz = s.pz.data() + n * kChunk;
         const T* iv = s.inv.data() + n * kChunk;
-        const T *qx = s.qx.data() + n * kChunk, *qy = s.qy.data() + n * kChunk, *qz = s.qz.data() + n * kChunk;
+        const T *qx = s.qx.data() + n * kChunk, *qy = s.qy.data() + n * kChunk,
+                *qz = s.qz.data() + n * kChunk;
         const float *lx = d.lx.data() + base, *ly = d.ly.data() + base, *lz = d.lz.data() + base;
         const float *vx = d.vx.data() + base, *vy = d.vy.data() + base, *vz = d.vz.data() + base;
         T a1 = 0, a2 = 0;
@@ -221,7 +264,8 @@ void evaluateTexel(const CpuGradientBackend::Data& d, const EvalItem& item, Bloc
           a1 += gx * lx[i] + gy * ly[i] + gz * lz[i];
           a2 += gx * vx[i] + gy * vy[i] + gz * vz[i];
         }
-        gAlpha[2 * n] += a1; gAlpha[2 * n + 1] += a2;
+        gAlpha[2 * n] += a1;
+        gAlpha[2 * n + 1] += a2;
       }
     }
   }
@@ -247,8 +291,8 @@ void evaluateTexel(const CpuGradientBackend::Data& d, const EvalItem& item, Bloc
 }
 
 template <class T>
-void muSystemTexel(const CpuGradientBackend::Data& d, const MuSystemItem& item, Scratch<T>& s) {
-  const ParameterLayout& L = d.layout;
+void muSystemTexel(const CpuGradientBackend::Data& d, const ParameterLayout& L,
+                   const MuSystemItem& item, Scratch<T>& s) {
   const Unpacked<T> p(L, item.x);
   const int J = L.J, K = d.K;
   std::vector<double> A(J * J, 0.0), B(J * 3, 0.0);
@@ -300,9 +344,8 @@ std::string CpuGradientBackend::name() const {
   return precision_ == Precision::Float ? "cpu" : "cpu-double";
 }
 
-void CpuGradientBackend::bind(const Btf& btf, const ParameterLayout& layout) {
+void CpuGradientBackend::bind(const Btf& btf) {
   auto d = std::make_unique<Data>();
-  d->layout = layout;
   d->K = btf.pairCount();
   const Sampling& S = btf.sampling();
   const int K = d->K;
@@ -310,8 +353,12 @@ void CpuGradientBackend::bind(const Btf& btf, const ParameterLayout& layout) {
   for (int k = 0; k < K; ++k) {
     const auto& l = S.light(k).w;
     const auto& v = S.view(k).w;
-    d->lx[k] = float(l.x()); d->ly[k] = float(l.y()); d->lz[k] = float(l.z());
-    d->vx[k] = float(v.x()); d->vy[k] = float(v.y()); d->vz[k] = float(v.z());
+    d->lx[k] = float(l.x());
+    d->ly[k] = float(l.y());
+    d->lz[k] = float(l.z());
+    d->vx[k] = float(v.x());
+    d->vy[k] = float(v.y());
+    d->vz[k] = float(v.z());
     d->w[k] = S.weight(k);
   }
   d->rho.resize(std::size_t(btf.texelCount()) * 3 * K);
@@ -325,21 +372,22 @@ void CpuGradientBackend::bind(const Btf& btf, const ParameterLayout& layout) {
   data_ = std::move(d);
 }
 
-void CpuGradientBackend::evaluate(std::span<const EvalItem> items, BlockMask mask) {
+void CpuGradientBackend::evaluate(const ParameterLayout& L, std::span<const EvalItem> items,
+                                  BlockMask mask) {
   tbb::parallel_for(std::size_t(0), items.size(), [&](std::size_t i) {
     if (precision_ == Precision::Float)
-      evaluateTexel<float>(*data_, items[i], mask, scratchFor<float>(data_->layout));
+      evaluateTexel<float>(*data_, L, items[i], mask, scratchFor<float>(L));
     else
-      evaluateTexel<double>(*data_, items[i], mask, scratchFor<double>(data_->layout));
+      evaluateTexel<double>(*data_, L, items[i], mask, scratchFor<double>(L));
   });
 }
 
-void CpuGradientBackend::muSystems(std::span<const MuSystemItem> items) {
+void CpuGradientBackend::muSystems(const ParameterLayout& L, std::span<const MuSystemItem> items) {
   tbb::parallel_for(std::size_t(0), items.size(), [&](std::size_t i) {
     if (precision_ == Precision::Float)
-      muSystemTexel<float>(*data_, items[i], scratchFor<float>(data_->layout));
+      muSystemTexel<float>(*data_, L, items[i], scratchFor<float>(L));
     else
-      muSystemTexel<double>(*data_, items[i], scratchFor<double>(data_->layout));
+      muSystemTexel<double>(*data_, L, items[i], scratchFor<double>(L));
   });
 }
 
@@ -347,8 +395,8 @@ double CpuGradientBackend::flopsPerEvaluation(int K, const ParameterLayout& L) {
   // The counts written beside each loop above, per sample:
   const double J = L.J, Np = L.Np;
   const double psi = 17 * Np;
-  const double lobes = J * (7 * Np + 2);         // exponent sum, cap, exp
-  const double model = 3 * (2 * J) + 3 * 4;      // rho^ and residuals
+  const double lobes = J * (7 * Np + 2);     // exponent sum, cap, exp
+  const double model = 3 * (2 * J) + 3 * 4;  // rho^ and residuals
   const double gradMu = J * 3 * 2;
   const double gradExponent = J * 7;
   const double gradNonlinear = J * Np * (14 + 7);  // lambda, centre sums, dE/dpsi

@@ -12,17 +12,26 @@ std::function<void(Level, const std::string&)> gSink;
 
 const char* levelName(Level l) {
   switch (l) {
-    case Level::Debug: return "debug";
-    case Level::Info: return "info";
-    case Level::Warning: return "warning";
-    case Level::Error: return "error";
-    default: return "";
+    case Level::Debug:
+      return "debug";
+    case Level::Info:
+      return "info";
+    case Level::Warning:
+      return "warning";
+    case Level::Error:
+      return "error";
+    default:
+      return "";
   }
 }
 }  // namespace
 
-void setLevel(Level l) { gLevel = l; }
-Level level() { return gLevel; }
+void setLevel(Level l) {
+  gLevel = l;
+}
+Level level() {
+  return gLevel;
+}
 
 void setSink(std::function<void(Level, const std::string&)> sink) {
   std::lock_guard lock(gMutex);

@@ -35,7 +35,9 @@ class Sampling {
   const std::vector<Direction>& views() const { return views_; }
   const Direction& light(int k) const { return lights_[k % lightCount()]; }
   const Direction& view(int k) const { return views_[k / lightCount()]; }
-  int pairIndex(int lightIndex, int viewIndex) const { return viewIndex * lightCount() + lightIndex; }
+  int pairIndex(int lightIndex, int viewIndex) const {
+    return viewIndex * lightCount() + lightIndex;
+  }
 
   // Quadrature weight w_k of Eq. (10); uniform (1) unless set.
   float weight(int k) const { return weights_.empty() ? 1.0f : weights_[k]; }

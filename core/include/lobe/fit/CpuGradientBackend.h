@@ -17,9 +17,10 @@ class CpuGradientBackend final : public GradientBackend {
   ~CpuGradientBackend() override;
 
   std::string name() const override;
-  void bind(const Btf& btf, const ParameterLayout& layout) override;
-  void evaluate(std::span<const EvalItem> items, BlockMask gradientBlocks) override;
-  void muSystems(std::span<const MuSystemItem> items) override;
+  void bind(const Btf& btf) override;
+  void evaluate(const ParameterLayout& layout, std::span<const EvalItem> items,
+                BlockMask gradientBlocks) override;
+  void muSystems(const ParameterLayout& layout, std::span<const MuSystemItem> items) override;
 
   // Floating-point operations of one evaluation with the full gradient, from the
   // explicit count in CpuGradientBackend.cpp (used by bench/ for GFLOP/s).

@@ -34,10 +34,12 @@ class GradientBackend {
  public:
   virtual ~GradientBackend() = default;
   virtual std::string name() const = 0;
-  // Makes the texel data resident (the GL backend uploads it once).
-  virtual void bind(const Btf& btf, const ParameterLayout& layout) = 0;
-  virtual void evaluate(std::span<const EvalItem> items, BlockMask gradientBlocks) = 0;
-  virtual void muSystems(std::span<const MuSystemItem> items) = 0;
+  // Makes the texel data resident (the GL backend uploads it once). The layout
+  // is per call, so a fit can grow J without moving the data again.
+  virtual void bind(const Btf& btf) = 0;
+  virtual void evaluate(const ParameterLayout& layout, std::span<const EvalItem> items,
+                        BlockMask gradientBlocks) = 0;
+  virtual void muSystems(const ParameterLayout& layout, std::span<const MuSystemItem> items) = 0;
 };
 
 }  // namespace lobe

@@ -42,19 +42,27 @@ struct ParameterLayout {
 
   constexpr int offset(Block b) const {
     switch (b) {
-      case Block::Mu: return muOffset();
-      case Block::Xi: return xiOffset();
-      case Block::Lambda: return lambdaOffset();
-      case Block::Alpha: return alphaOffset();
+      case Block::Mu:
+        return muOffset();
+      case Block::Xi:
+        return xiOffset();
+      case Block::Lambda:
+        return lambdaOffset();
+      case Block::Alpha:
+        return alphaOffset();
     }
     return 0;
   }
   constexpr int blockSize(Block b) const {
     switch (b) {
-      case Block::Mu: return 3 * J;
-      case Block::Xi: return 3 * J * Np;
-      case Block::Lambda: return J * Np;
-      case Block::Alpha: return 2 * Np;
+      case Block::Mu:
+        return 3 * J;
+      case Block::Xi:
+        return 3 * J * Np;
+      case Block::Lambda:
+        return J * Np;
+      case Block::Alpha:
+        return 2 * Np;
     }
     return 0;
   }

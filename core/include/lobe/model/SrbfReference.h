@@ -14,10 +14,11 @@ class Sampling;
 namespace lobe::model {
 
 // Eq. (12) with the continuous guard of ModelConstants.h.
-Eigen::Vector3d psi(double alpha1, double alpha2, const Eigen::Vector3d& l, const Eigen::Vector3d& v);
+Eigen::Vector3d psi(double alpha1, double alpha2, const Eigen::Vector3d& l,
+                    const Eigen::Vector3d& v);
 
-// rho^(l, v) of Eq. (8)/(11) for the three channels: sum_j mu_j prod_n G(psi_n . xi_jn | lambda_jn),
-// with G of Eq. (1) and the product of Eq. (4).
+// rho^(l, v) of Eq. (8)/(11) for the three channels: sum_j mu_j prod_n G(psi_n . xi_jn |
+// lambda_jn), with G of Eq. (1) and the product of Eq. (4).
 Eigen::Vector3d evaluate(const ParameterLayout& layout, const double* x, const Eigen::Vector3d& l,
                          const Eigen::Vector3d& v);
 

@@ -14,9 +14,17 @@ Level level();
 void setSink(std::function<void(Level, const std::string&)> sink);
 void write(Level level, const std::string& message);
 
-inline void debug(const std::string& m) { write(Level::Debug, m); }
-inline void info(const std::string& m) { write(Level::Info, m); }
-inline void warning(const std::string& m) { write(Level::Warning, m); }
-inline void error(const std::string& m) { write(Level::Error, m); }
+inline void debug(const std::string& m) {
+  write(Level::Debug, m);
+}
+inline void info(const std::string& m) {
+  write(Level::Info, m);
+}
+inline void warning(const std::string& m) {
+  write(Level::Warning, m);
+}
+inline void error(const std::string& m) {
+  write(Level::Error, m);
+}
 
 }  // namespace lobe::log

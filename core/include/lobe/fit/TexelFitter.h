@@ -1,0 +1,86 @@
+#pragma once
+// Per-texel fitting (section 6.2, "Optimize"), many texels in lockstep.
+//
+// Each texel is a small bounded problem. Its L-BFGS-B solver is a reverse-
+// communication state machine, so a batch of solvers hands all pending points
+// to the GradientBackend in one call (DESIGN.md). A fit alternates the blocks
+// mu (exact bounded least squares by default), xi, lambda and alpha, round by
+// round until E stops falling, then refines all blocks jointly.
+
+#include <Eigen/Core>
+#include <chrono>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "lobe/fit/FitSettings.h"
+#include "lobe/fit/GradientBackend.h"
+
+namespace lobe {
+
+class Btf;
+
+struct FitStatus {
+  std::string stage;   // "initial guess", "round 2: xi", "joint", ...
+  int texelsDone = 0;  // texels whose stage has finished
+  int texelsTotal = 0;
+  double seconds = 0.0;         // since the fit started
+  double seRatioPercent = 0.0;  // over the texels being fitted, at their current best
+};
+
+struct FitObserver {
+  std::function<void(const FitStatus&)> progress;  // throttled to about 4 calls a second
+  std::function<bool()> cancelled;                 // polled between lockstep steps
+};
+
+struct FitOutcome {
+  bool cancelled = false;
+  double seconds = 0.0;
+  int evaluations = 0;  // backend evaluations (texel x point)
+  int abnormal = 0;     // L-BFGS-B abnormal terminations, recovered from their best point
+};
+
+class TexelFitter {
+ public:
+  // Binds the backend to btf. Throws InputError for invalid settings.
+  TexelFitter(GradientBackend& backend, const Btf& btf, FitSettings settings);
+
+  const FitSettings& settings() const { return settings_; }
+  const ParameterLayout& layout() const { return layout_; }
+  double bMax() const { return bMax_; }
+
+  // Fits `texels` from the section 6.1 initial guess (with restarts if Np > 3).
+  // params holds texelCount() x layout().size() numbers, one row per texel.
+  FitOutcome fit(const std::vector<int>& texels, std::vector<double>& params,
+                 const FitObserver& observer = {});
+
+  // Optimises `texels` from the parameters already in `params`.
+  FitOutcome refine(const std::vector<int>& texels, std::vector<double>& params,
+                    const FitObserver& observer = {});
+
+  // E_err (Eq. 10) of each listed texel at params, in one backend pass.
+  std::vector<double> errors(const std::vector<int>& texels, const std::vector<double>& params);
+
+ private:
+  struct Range {
+    int offset, size;
+    BlockMask mask;
+    bool projectMu = false;  // solve mu exactly at every point (variable projection)
+  };
+  class Run;
+
+  // Section 7.2 bounds for parameters [offset, offset + size).
+  void bounds(const ParameterLayout& L, int offset, int size, double* lower, double* upper) const;
+  // argmin over |mu| <= b_max of sum_c mu_c^T A mu_c - 2 B_c . mu_c (the mu block).
+  Eigen::MatrixXd boundedLeastSquares(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                      const Eigen::Ref<const Eigen::MatrixXd>& B) const;
+
+  GradientBackend& backend_;
+  const Btf& btf_;
+  FitSettings settings_;
+  ParameterLayout layout_;
+  double bMax_ = 0.0;
+  std::vector<double> norm2_;  // sum_k w_k ||rho_t(k)||^2 per texel
+};
+
+}  // namespace lobe

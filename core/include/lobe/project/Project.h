@@ -1,0 +1,36 @@
+#pragma once
+// The project file that `lobe fit` writes: the input reference, the settings,
+// the fitted parameters and the fit report. Saved atomically (temporary file,
+// then rename) and versioned, so a crash mid-save never corrupts a project.
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "lobe/fit/FitSettings.h"
+
+namespace lobe {
+
+class Btf;
+
+struct Project {
+  static constexpr int kVersion = 1;
+  std::string input;  // as given to `lobe fit` (a path, or @default / @MATERIAL[:SIZE])
+  FitSettings settings;
+  int width = 0, height = 0;
+  std::vector<double> params;  // texel-major, settings.layout().size() per texel
+  nlohmann::json report;       // the report of the fit that produced it
+};
+
+void saveProject(const std::string& path, const Project& project);  // throws WorkError
+Project loadProject(const std::string& path);                       // throws InputError
+
+// Parameters as stored: centres normalised and every number rounded to half
+// float (the paper's storage, section 7.1), so errors are measured on what is kept.
+std::vector<double> quantiseToHalf(const ParameterLayout& layout,
+                                   const std::vector<double>& params);
+
+// rho^ of Eq. (8)/(11) for every texel and pair of `like`.
+Btf reconstruct(const Btf& like, const ParameterLayout& layout, const std::vector<double>& params);
+
+}  // namespace lobe

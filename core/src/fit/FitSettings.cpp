@@ -1,0 +1,32 @@
+#include "lobe/fit/FitSettings.h"
+
+#include "lobe/util/Error.h"
+
+namespace lobe {
+
+void FitSettings::validate() const {
+  auto fail = [](const std::string& m) { throw InputError(m); };
+  if (lobes < 1 || lobes > 64) fail("--lobes must be in 1..64, got " + std::to_string(lobes));
+  if (variates < 1 || variates > 8)
+    fail("--variates must be in 1..8, got " + std::to_string(variates));
+  if (parameterization == Parameterization::Fixed && variates > 3)
+    fail(
+        "--param fixed uses the halfway, light and view directions: --variates must be 1..3, got " +
+        std::to_string(variates));
+  if (!(lambdaMin < lambdaMax)) fail("bandwidth bounds must satisfy min < max");
+  if (maxRounds < 0 || blockIterations < 1)
+    fail("rounds must be >= 0 and block iterations positive");
+  if (batchSize < 1) fail("batch size must be positive");
+}
+
+std::string toString(Parameterization p) {
+  return p == Parameterization::Optimized ? "optimized" : "fixed";
+}
+
+Parameterization parseParameterization(const std::string& s) {
+  if (s == "optimized") return Parameterization::Optimized;
+  if (s == "fixed") return Parameterization::Fixed;
+  throw InputError("--param must be optimized or fixed, got '" + s + "'");
+}
+
+}  // namespace lobe

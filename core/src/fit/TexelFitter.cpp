@@ -1,0 +1,473 @@
+#include "lobe/fit/TexelFitter.h"
+
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <memory>
+
+#include "lobe/btf/Btf.h"
+#include "lobe/fit/InitialGuess.h"
+#include "lobe/optim/Lbfgsb.h"
+#include "lobe/util/Log.h"
+
+namespace lobe {
+
+using Clock = std::chrono::steady_clock;
+using optim::Lbfgsb;
+using optim::LbfgsbOptions;
+using optim::LbfgsbState;
+
+// One fit or refine call: the texels, their current errors and the clock.
+class TexelFitter::Run {
+ public:
+  Run(TexelFitter& fitter, const ParameterLayout& layout, const std::vector<int>& texels,
+      std::vector<double>& params, const FitObserver& observer, Clock::time_point start,
+      std::string stagePrefix)
+      : f_(fitter),
+        L_(layout),
+        texels_(texels),
+        params_(params),
+        observer_(observer),
+        start_(start),
+        prefix_(std::move(stagePrefix)) {
+    for (int t : texels) totalNorm2_ += f_.norm2_[t];
+    E_.assign(f_.btf_.texelCount(), 0.0);
+  }
+
+  double* x(int t) { return params_.data() + std::size_t(t) * L_.size(); }
+  bool cancelled() const { return outcome_.cancelled; }
+  FitOutcome& outcome() { return outcome_; }
+
+  // Texels are normalised by their own energy so that tolerances mean the same
+  // for a texel at 1e-6 and one at 1e6, and a black texel (energy 0) stays at 1.
+  double scale(int t) const { return f_.norm2_[t] > 0.0 ? 1.0 / f_.norm2_[t] : 1.0; }
+
+  void setError(int t, double e) { E_[t] = std::max(e, 0.0); }
+  double error(int t) const { return E_[t]; }
+
+  double seRatioPercent() const {
+    double e = 0.0;
+    for (int t : texels_) e += E_[t];
+    return totalNorm2_ > 0.0 ? 100.0 * e / totalNorm2_ : 0.0;
+  }
+
+  void report(const std::string& stage, int done, int total, bool force) {
+    if (observer_.cancelled && observer_.cancelled()) outcome_.cancelled = true;
+    const auto now = Clock::now();
+    if (!observer_.progress || (!force && now - lastReport_ < std::chrono::milliseconds(250)))
+      return;
+    lastReport_ = now;
+    FitStatus s;
+    s.stage = prefix_ + stage;
+    s.texelsDone = done;
+    s.texelsTotal = total;
+    s.seconds = std::chrono::duration<double>(now - start_).count();
+    s.seRatioPercent = seRatioPercent();
+    observer_.progress(s);
+  }
+
+  double seconds() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
+
+  void evaluateErrors(const std::vector<int>& texels) {
+    std::vector<EvalItem> items(texels.size());
+    std::vector<double> fs(texels.size());
+    for (std::size_t i = 0; i < texels.size(); ++i)
+      items[i] = {texels[i], x(texels[i]), &fs[i], nullptr};
+    f_.backend_.evaluate(L_, items, BlockMask{});
+    for (std::size_t i = 0; i < texels.size(); ++i) setError(texels[i], fs[i]);
+    outcome_.evaluations += int(texels.size());
+  }
+
+  // One block (or the joint set) by L-BFGS-B, all texels in lockstep.
+  void solveRange(const std::vector<int>& texels, Range range, int maxIterations,
+                  const std::string& stage) {
+    const ParameterLayout& L = L_;
+    struct Solver {
+      std::unique_ptr<Lbfgsb> opt;
+      std::vector<double> x, g;
+      double f = 0.0;
+    };
+    std::vector<Solver> solvers(texels.size());
+    LbfgsbOptions options;
+    // Objectives are scaled by the texel's energy, so f is the texel's SE ratio
+    // (a fraction, usually far below 1). L-BFGS-B measures its f tolerance in units
+    // of max(|f|, 1), which makes factr an absolute tolerance here: 1e7 would stop
+    // at a decrease of 2e-9 per iteration, far too early for an SE of 1e-3. factr
+    // = 10 (2e-15) leaves the stop to the iteration caps and pgtol.
+    options.m = 6;
+    options.factr = 10.0;
+    options.pgtol = 1e-12;
+    options.maxIterations = maxIterations;
+    options.maxEvaluations = 3 * maxIterations + 10;
+    std::vector<double> lower(range.size), upper(range.size);
+    tbb::parallel_for(std::size_t(0), texels.size(), [&](std::size_t i) {
+      const int t = texels[i];
+      Solver& s = solvers[i];
+      s.x.assign(x(t), x(t) + L.size());
+      s.g.assign(L.size(), 0.0);
+      s.opt = std::make_unique<Lbfgsb>(range.size, options);
+      std::vector<double> lo(range.size), hi(range.size);
+      f_.bounds(L_, range.offset, range.size, lo.data(), hi.data());
+      s.opt->setBounds(lo.data(), hi.data());
+      s.opt->start(s.x.data() + range.offset);
+    });
+
+    std::vector<std::size_t> pending(texels.size());
+    for (std::size_t i = 0; i < texels.size(); ++i) pending[i] = i;
+    std::vector<EvalItem> items;
+    while (!pending.empty() && !outcome_.cancelled) {
+      items.resize(pending.size());
+      for (std::size_t p = 0; p < pending.size(); ++p) {
+        Solver& s = solvers[pending[p]];
+        std::copy(s.opt->x(), s.opt->x() + range.size, s.x.begin() + range.offset);
+        items[p] = {texels[pending[p]], s.x.data(), &s.f, s.g.data()};
+      }
+      if (range.projectMu) projectMu(items);
+      f_.backend_.evaluate(L_, items, range.mask);
+      outcome_.evaluations += int(items.size());
+      std::vector<char> finished(pending.size(), 0);
+      tbb::parallel_for(std::size_t(0), pending.size(), [&](std::size_t p) {
+        Solver& s = solvers[pending[p]];
+        const double sc = scale(texels[pending[p]]);
+        for (int i = 0; i < range.size; ++i) s.g[range.offset + i] *= sc;
+        const LbfgsbState state = s.opt->answer(s.f * sc, s.g.data() + range.offset);
+        finished[p] = state != LbfgsbState::Evaluate;
+      });
+      std::vector<std::size_t> next;
+      for (std::size_t p = 0; p < pending.size(); ++p) {
+        if (!finished[p]) {
+          next.push_back(pending[p]);
+          continue;
+        }
+        commit(texels[pending[p]], solvers[pending[p]].opt.get(), range);
+      }
+      pending.swap(next);
+      // Live error: texels still running count at their best point so far.
+      for (std::size_t i : pending) setError(texels[i], solvers[i].opt->bestF() / scale(texels[i]));
+      report(stage, int(texels.size() - pending.size()), int(texels.size()), false);
+    }
+    for (std::size_t i : pending) commit(texels[i], solvers[i].opt.get(), range);  // cancelled
+    if (range.projectMu) solveMuExactly(texels);  // mu for the committed point
+  }
+
+  // Variable projection: mu is set to its bounded least-squares optimum at each
+  // point, so the solver sees min_mu E. By the envelope theorem the partial
+  // gradient at that mu is the gradient of the reduced objective (exact while no
+  // mu bound is active), and the solver no longer fights the strong coupling of
+  // mu with the nonlinear blocks (section 6.2 notes how coupled they are).
+  void projectMu(const std::vector<EvalItem>& items) {
+    const int J = L_.J;
+    std::vector<double> A(items.size() * J * J), B(items.size() * J * 3);
+    std::vector<MuSystemItem> systems(items.size());
+    for (std::size_t i = 0; i < items.size(); ++i)
+      systems[i] = {items[i].texel, items[i].x, A.data() + i * J * J, B.data() + i * J * 3};
+    f_.backend_.muSystems(L_, systems);
+    outcome_.evaluations += int(items.size());
+    tbb::parallel_for(std::size_t(0), items.size(), [&](std::size_t i) {
+      const Eigen::MatrixXd mu = f_.boundedLeastSquares(rowMajor(A.data() + i * J * J, J, J),
+                                                        rowMajor(B.data() + i * J * 3, J, 3));
+      double* x = const_cast<double*>(items[i].x);
+      for (int j = 0; j < J; ++j)
+        for (int c = 0; c < 3; ++c) x[L_.mu(j, c)] = mu(j, c);
+    });
+  }
+
+  static Eigen::MatrixXd rowMajor(const double* p, int rows, int cols) {
+    return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        p, rows, cols);
+  }
+
+  // The solver's best point replaces the block if it is no worse than the start
+  // (L-BFGS-B evaluates the start first, so bestF never exceeds it).
+  void commit(int t, const Lbfgsb* opt, Range range) {
+    if (opt->state() == LbfgsbState::Abnormal || opt->state() == LbfgsbState::Failed) {
+      ++outcome_.abnormal;
+      log::debug("texel " + std::to_string(t) + ": L-BFGS-B stopped with '" + opt->message() +
+                 "'; kept its best point");
+    }
+    if (!std::isfinite(opt->bestF())) return;
+    std::copy(opt->bestX(), opt->bestX() + range.size, x(t) + range.offset);
+    setError(t, opt->bestF() / scale(t));
+  }
+
+  // mu given the other blocks: bounded linear least squares (section 6.2).
+  void solveMuExactly(const std::vector<int>& texels) {
+    const ParameterLayout& L = L_;
+    const int J = L.J;
+    std::vector<double> A(texels.size() * J * J), B(texels.size() * J * 3);
+    std::vector<MuSystemItem> items(texels.size());
+    for (std::size_t i = 0; i < texels.size(); ++i)
+      items[i] = {texels[i], x(texels[i]), A.data() + i * J * J, B.data() + i * J * 3};
+    f_.backend_.muSystems(L_, items);
+    outcome_.evaluations += int(texels.size());
+    tbb::parallel_for(std::size_t(0), texels.size(), [&](std::size_t i) {
+      const int t = texels[i];
+      Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Am(
+          A.data() + i * J * J, J, J);
+      Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> Bm(
+          B.data() + i * J * 3, J, 3);
+      Eigen::MatrixXd mu = f_.boundedLeastSquares(Am, Bm);
+      double e = f_.norm2_[t];
+      for (int c = 0; c < 3; ++c)
+        e += mu.col(c).dot(Am * mu.col(c)) - 2.0 * mu.col(c).dot(Bm.col(c));
+      for (int j = 0; j < J; ++j)
+        for (int c = 0; c < 3; ++c) x(t)[L.mu(j, c)] = mu(j, c);
+      setError(t, e);
+    });
+  }
+
+  void solveMu(const std::vector<int>& texels, const std::string& stage) {
+    if (f_.settings_.muSolve == MuSolve::Exact) {
+      solveMuExactly(texels);
+      report(stage, int(texels.size()), int(texels.size()), false);
+    } else {
+      const ParameterLayout& L = L_;
+      solveRange(texels, {L.muOffset(), L.blockSize(Block::Mu), BlockMask::of(Block::Mu)},
+                 f_.settings_.blockIterations, stage);
+    }
+  }
+
+  void normaliseCentres(const std::vector<int>& texels) {
+    const ParameterLayout& L = L_;
+    for (int t : texels)
+      for (int j = 0; j < L.J; ++j)
+        for (int n = 0; n < L.Np; ++n) {
+          double* xi = x(t) + L.xi(j, n);
+          const double norm = std::sqrt(xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2]);
+          if (norm > 1e-12)
+            for (int a = 0; a < 3; ++a) xi[a] /= norm;
+          else
+            xi[0] = 0.0, xi[1] = 0.0, xi[2] = 1.0;
+        }
+  }
+
+  // Section 6.2 "Optimize": alternate the blocks until E stops falling, then joint.
+  void optimize(int maxRounds, int jointIterations) {
+    const ParameterLayout& L = L_;
+    const FitSettings& s = f_.settings_;
+    const bool optimizedAlpha = s.parameterization == Parameterization::Optimized;
+    std::vector<int> active = texels_;
+    solveMu(active, "round 0: mu");
+    for (int round = 1; round <= maxRounds && !active.empty() && !cancelled(); ++round) {
+      std::vector<double> before(active.size());
+      for (std::size_t i = 0; i < active.size(); ++i) before[i] = error(active[i]);
+      const std::string r = "round " + std::to_string(round) + ": ";
+      solveRange(active, {L.xiOffset(), L.blockSize(Block::Xi), BlockMask::of(Block::Xi)},
+                 s.blockIterations, r + "xi");
+      normaliseCentres(active);
+      solveMu(active, r + "mu");
+      solveRange(active,
+                 {L.lambdaOffset(), L.blockSize(Block::Lambda), BlockMask::of(Block::Lambda)},
+                 s.blockIterations, r + "lambda");
+      solveMu(active, r + "mu");
+      if (optimizedAlpha) {
+        solveRange(active,
+                   {L.alphaOffset(), L.blockSize(Block::Alpha), BlockMask::of(Block::Alpha)},
+                   s.blockIterations, r + "alpha");
+        solveMu(active, r + "mu");
+      }
+      std::vector<int> still;
+      for (std::size_t i = 0; i < active.size(); ++i)
+        if (before[i] - error(active[i]) > s.roundTolerance * before[i]) still.push_back(active[i]);
+      active.swap(still);
+    }
+    if (jointIterations > 0 && !cancelled()) {
+      const bool project = s.muSolve == MuSolve::Exact;
+      const int begin = project ? L.xiOffset() : 0;
+      const int end = optimizedAlpha ? L.size() : L.alphaOffset();
+      BlockMask mask = BlockMask::of(Block::Xi) | BlockMask::of(Block::Lambda);
+      if (!project) mask = mask | BlockMask::of(Block::Mu);
+      if (optimizedAlpha) mask = mask | BlockMask::of(Block::Alpha);
+      solveRange(texels_, {begin, end - begin, mask, project}, jointIterations, "joint");
+      normaliseCentres(texels_);
+    }
+  }
+
+ private:
+  TexelFitter& f_;
+  ParameterLayout L_;
+  const std::vector<int>& texels_;
+  std::vector<double>& params_;
+  const FitObserver& observer_;
+  Clock::time_point start_;
+  std::string prefix_;
+  Clock::time_point lastReport_{};
+  double totalNorm2_ = 0.0;
+  std::vector<double> E_;
+  FitOutcome outcome_;
+};
+
+TexelFitter::TexelFitter(GradientBackend& backend, const Btf& btf, FitSettings settings)
+    : backend_(backend), btf_(btf), settings_(settings), layout_(settings.layout()) {
+  settings_.validate();
+  backend_.bind(btf_);
+  norm2_.assign(btf.texelCount(), 0.0);
+  const int K = btf.pairCount();
+  const Sampling& S = btf.sampling();
+  std::vector<double> texelMax(btf.texelCount(), 0.0);
+  tbb::parallel_for(0, btf.texelCount(), [&](int t) {
+    const float* rho = btf.abrdf(t);
+    double n2 = 0.0, m = 0.0;
+    for (int k = 0; k < K; ++k)
+      for (int c = 0; c < 3; ++c) {
+        const double v = rho[3 * k + c];
+        n2 += S.weight(k) * v * v;
+        m = std::max(m, std::abs(v));
+      }
+    norm2_[t] = n2;
+    texelMax[t] = m;
+  });
+  bMax_ = settings_.muBoundScale * *std::max_element(texelMax.begin(), texelMax.end());
+}
+
+void TexelFitter::bounds(const ParameterLayout& L, int offset, int size, double* lower,
+                         double* upper) const {
+  for (int i = 0; i < size; ++i) {
+    const int p = offset + i;
+    if (p < L.xiOffset()) {  // mu: [-b_max, b_max], section 7.2
+      lower[i] = -bMax_;
+      upper[i] = bMax_;
+    } else if (p < L.lambdaOffset()) {  // centres: normalised inside the model
+      lower[i] = -2.0;
+      upper[i] = 2.0;
+    } else if (p < L.alphaOffset()) {
+      lower[i] = settings_.lambdaMin;
+      upper[i] = settings_.lambdaMax;
+    } else {
+      lower[i] = -settings_.alphaBound;
+      upper[i] = settings_.alphaBound;
+    }
+  }
+}
+
+Eigen::MatrixXd TexelFitter::boundedLeastSquares(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                                 const Eigen::Ref<const Eigen::MatrixXd>& B) const {
+  const int J = int(A.rows());
+  // A ridge of 1e-12 of the mean diagonal keeps coincident or vanishing lobes solvable
+  // without moving a well-posed solution measurably.
+  Eigen::MatrixXd Ar = A;
+  const double ridge = 1e-12 * std::max(A.trace() / J, 1e-300);
+  Ar.diagonal().array() += ridge;
+  Eigen::MatrixXd mu = Ar.ldlt().solve(B);
+  if (!mu.allFinite()) mu.setZero();
+  if (mu.cwiseAbs().maxCoeff() <= bMax_) return mu;
+  // Outside the box: minimise 0.5 mu^T A mu - B^T mu per channel within it.
+  for (int c = 0; c < 3; ++c) {
+    LbfgsbOptions o;
+    o.maxIterations = 200;
+    o.pgtol = 1e-12;
+    Lbfgsb opt(J, o);
+    std::vector<double> lo(J, -bMax_), hi(J, bMax_), x0(J);
+    for (int j = 0; j < J; ++j) x0[j] = std::clamp(mu(j, c), -bMax_, bMax_);
+    opt.setBounds(lo.data(), hi.data());
+    LbfgsbState st = opt.start(x0.data());
+    Eigen::VectorXd g(J);
+    while (st == LbfgsbState::Evaluate) {
+      Eigen::Map<const Eigen::VectorXd> m(opt.x(), J);
+      g = Ar * m - B.col(c);
+      st = opt.answer(0.5 * m.dot(Ar * m) - B.col(c).dot(m), g.data());
+    }
+    for (int j = 0; j < J; ++j) mu(j, c) = opt.bestX()[j];
+  }
+  return mu;
+}
+
+FitOutcome TexelFitter::fit(const std::vector<int>& texels, std::vector<double>& params,
+                            const FitObserver& observer) {
+  const int n = layout_.size();
+  const int Np = layout_.Np;
+  params.resize(std::size_t(btf_.texelCount()) * n);
+  const int restarts = Np > 3 ? std::max(1, settings_.restarts) : 1;
+  std::vector<double> bestE(btf_.texelCount(), std::numeric_limits<double>::infinity());
+  FitOutcome total;
+  const auto start = Clock::now();
+  auto accumulate = [&](Run& run) {
+    total.cancelled = total.cancelled || run.outcome().cancelled;
+    total.evaluations += run.outcome().evaluations;
+    total.abnormal += run.outcome().abnormal;
+  };
+  for (int r = 0; r < restarts && !total.cancelled; ++r) {
+    const std::vector<double> alphas = initialAlphas(Np, settings_.seed, r);
+    const std::string restart = restarts > 1 ? "restart " + std::to_string(r + 1) + ": " : "";
+    std::vector<double> trial(params.size());
+    std::unique_ptr<Run> last;
+    if (settings_.growth == LobeGrowth::AllAtOnce) {
+      last = std::make_unique<Run>(*this, layout_, texels, trial, observer, start, restart);
+      tbb::parallel_for(std::size_t(0), texels.size(), [&](std::size_t i) {
+        initialGuess(btf_, texels[i], settings_, alphas, bMax_, last->x(texels[i]));
+      });
+      last->evaluateErrors(texels);
+      last->report("initial guess", int(texels.size()), int(texels.size()), true);
+      last->optimize(settings_.maxRounds, settings_.jointIterations);
+    } else {
+      // Incremental J: J = 1, 2, ... each from the optimised fit of the previous J.
+      // Intermediate sizes get fewer rounds: only the final J is reported.
+      ParameterLayout from{0, Np};
+      std::vector<double> current(std::size_t(btf_.texelCount()) * from.size());
+      for (int t : texels)
+        std::copy(alphas.begin(), alphas.end(), current.begin() + t * from.size());
+      for (int j = 1; j <= layout_.J && !total.cancelled; ++j) {
+        const ParameterLayout to{j, Np};
+        const bool final = j == layout_.J;
+        std::vector<double> intermediate;
+        std::vector<double>& next = final ? trial : intermediate;
+        next.assign(std::size_t(btf_.texelCount()) * to.size(), 0.0);
+        tbb::parallel_for(std::size_t(0), texels.size(), [&](std::size_t i) {
+          const int t = texels[i];
+          appendGreedyLobe(btf_, t, from, current.data() + std::size_t(t) * from.size(), settings_,
+                           bMax_, next.data() + std::size_t(t) * to.size());
+        });
+        auto run = std::make_unique<Run>(*this, to, texels, next, observer, start,
+                                         restart + "J=" + std::to_string(j) + ": ");
+        run->evaluateErrors(texels);
+        run->optimize(final ? settings_.maxRounds : std::min(settings_.maxRounds, 3),
+                      final ? settings_.jointIterations : settings_.jointIterations / 3);
+        if (!final) {
+          accumulate(*run);
+          current.swap(next);
+          from = to;
+        } else {
+          last = std::move(run);
+        }
+      }
+    }
+    if (!last) break;
+    last->report("done", int(texels.size()), int(texels.size()), true);
+    for (int t : texels) {
+      if (last->error(t) < bestE[t]) {
+        bestE[t] = last->error(t);
+        std::copy(trial.begin() + std::size_t(t) * n, trial.begin() + std::size_t(t + 1) * n,
+                  params.begin() + std::size_t(t) * n);
+      }
+    }
+    accumulate(*last);
+  }
+  total.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return total;
+}
+
+FitOutcome TexelFitter::refine(const std::vector<int>& texels, std::vector<double>& params,
+                               const FitObserver& observer) {
+  Run run(*this, layout_, texels, params, observer, Clock::now(), "");
+  run.evaluateErrors(texels);
+  run.optimize(settings_.maxRounds, settings_.jointIterations);
+  run.report("done", int(texels.size()), int(texels.size()), true);
+  FitOutcome o = run.outcome();
+  o.seconds = run.seconds();
+  return o;
+}
+
+std::vector<double> TexelFitter::errors(const std::vector<int>& texels,
+                                        const std::vector<double>& params) {
+  std::vector<double> e(texels.size());
+  std::vector<EvalItem> items(texels.size());
+  for (std::size_t i = 0; i < texels.size(); ++i)
+    items[i] = {texels[i], params.data() + std::size_t(texels[i]) * layout_.size(), &e[i], nullptr};
+  backend_.evaluate(layout_, items, BlockMask{});
+  return e;
+}
+
+}  // namespace lobe
