@@ -42,6 +42,7 @@ const char* kUsage =
     "  fit INPUT -o PROJECT [--lobes J] [--variates Np] [--param optimized|fixed]\n"
     "      [--threads N] [--seed S] [--time-limit SEC] [--target-se PERCENT] [--report FILE]\n"
     "      [--mu exact|lbfgsb] [--growth all|incremental] [--rounds N] [--joint-iterations N]\n"
+    "      [--lm-iterations N] [--replace-passes N]\n"
     "  eval PROJECT [--against INPUT] [--json] [--baseline pca]\n"
     "INPUT: a native store (.lbtf), or @default (the embedded sample) / @MATERIAL[:SIZE]\n";
 
@@ -254,7 +255,7 @@ int cmdFit(int argc, char** argv) {
   Args a(argc, argv, 2, {"--resume", "--no-hierarchy"},
          {"-o", "--lobes", "--variates", "--param", "--smooth", "--backend", "--threads", "--seed",
           "--time-limit", "--target-se", "--report", "--mu", "--growth", "--rounds",
-          "--joint-iterations"});
+          "--joint-iterations", "--lm-iterations", "--replace-passes"});
   const std::string input = a.onlyPositional("INPUT");
   if (!a.has("-o")) throw InputError("fit: -o PROJECT is required");
   if (a.has("--smooth") || a.has("--resume"))
@@ -278,6 +279,8 @@ int cmdFit(int argc, char** argv) {
   s.growth = growth == "all" ? LobeGrowth::AllAtOnce : LobeGrowth::Incremental;
   s.maxRounds = int(a.integer("--rounds", s.maxRounds, 0, 1000));
   s.jointIterations = int(a.integer("--joint-iterations", s.jointIterations, 0, 100000));
+  s.lmIterations = int(a.integer("--lm-iterations", s.lmIterations, 0, 100000));
+  s.replacementPasses = int(a.integer("--replace-passes", s.replacementPasses, 0, 100));
   s.validate();
   const int threads = int(a.integer("--threads", 0, 0, 1024));
   const double timeLimit = a.number("--time-limit", 0.0);

@@ -85,22 +85,28 @@ struct Recovery {
   }
 };
 
-// From the section 6.1 initial guess (not from the truth). The target is
-// 1e-4 percent; the fitter does not reach it on every seed yet (local minima of
-// the alternation; see docs/BENCHMARKS.md), so this asserts what it does reach.
-TEST(TexelFitter, FitsKnownLobesFromTheInitialGuess) {
+// From the section 6.1 initial guess (not from the truth), to the issue's
+// 1e-4 percent. The thorough configuration: incremental J, three alternation
+// rounds, a joint phase, two lobe-replacement passes and a Levenberg-Marquardt
+// polish. Without the last two the fits stall between 3e-3 and 0.4 percent.
+TEST(TexelFitter, RecoversKnownLobesFromTheInitialGuess) {
   Recovery r;
   CpuGradientBackend backend;
-  FitSettings s = r.settings;  // the thorough configuration: incremental J, more rounds
+  FitSettings s = r.settings;
   s.growth = LobeGrowth::Incremental;
-  s.maxRounds = 12;
+  s.maxRounds = 3;
   s.blockIterations = 12;
   s.jointIterations = 150;
+  s.replacementPasses = 2;
+  s.lmIterations = 300;
   TexelFitter fitter(backend, r.btf, s);
   std::vector<double> params;
   fitter.fit(allTexels(r.btf), params);
-  for (int t = 0; t < r.btf.texelCount(); ++t)
-    EXPECT_LT(seRatioPercent(r.L, r.btf, params, t), 1.0) << "seed " << t + 1;
+  for (int t = 0; t < r.btf.texelCount(); ++t) {
+    const double se = seRatioPercent(r.L, r.btf, params, t);
+    if (std::getenv("LOBE_TEST_VERBOSE")) std::printf("seed %d SE %.3g%%\n", t + 1, se);
+    EXPECT_LT(se, 1e-4) << "seed " << t + 1;
+  }
 }
 
 // From the truth perturbed by 1 percent: the optimiser itself (gradients, bounds,

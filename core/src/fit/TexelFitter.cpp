@@ -9,7 +9,9 @@
 #include <memory>
 
 #include "lobe/btf/Btf.h"
+#include "lobe/fit/GaussNewtonSystem.h"
 #include "lobe/fit/InitialGuess.h"
+#include "lobe/model/SrbfReference.h"
 #include "lobe/optim/Lbfgsb.h"
 #include "lobe/util/Log.h"
 
@@ -97,7 +99,7 @@ class TexelFitter::Run {
     // of max(|f|, 1), which makes factr an absolute tolerance here: 1e7 would stop
     // at a decrease of 2e-9 per iteration, far too early for an SE of 1e-3. factr
     // = 10 (2e-15) leaves the stop to the iteration caps and pgtol.
-    options.m = 6;
+    options.m = f_.settings_.lbfgsMemory;
     options.factr = 10.0;
     options.pgtol = 1e-12;
     options.maxIterations = maxIterations;
@@ -445,8 +447,133 @@ FitOutcome TexelFitter::fit(const std::vector<int>& texels, std::vector<double>&
     }
     accumulate(*last);
   }
+  replaceLobes(texels, params, bestE, observer, start, total);
+  if (settings_.lmIterations > 0 && !total.cancelled) polish(texels, params, observer, start);
   total.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return total;
+}
+
+void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& params,
+                         const FitObserver& observer, Clock::time_point start) {
+  const ParameterLayout& L = layout_;
+  const bool optimizedAlpha = settings_.parameterization == Parameterization::Optimized;
+  std::vector<int> free;
+  for (int i = 0; i < (optimizedAlpha ? L.size() : L.alphaOffset()); ++i) free.push_back(i);
+  const int n = int(free.size());
+  std::vector<double> lo(n), hi(n);
+  bounds(L, 0, n, lo.data(), hi.data());
+  std::atomic<int> done{0};
+  Run progress(*this, L, texels, params, observer, start, "");
+  tbb::parallel_for(std::size_t(0), texels.size(), [&](std::size_t i) {
+    const int t = texels[i];
+    double* x = params.data() + std::size_t(t) * L.size();
+    Eigen::MatrixXd H;
+    Eigen::VectorXd g;
+    std::vector<double> trial(x, x + L.size());
+    double damping = 1e-3;
+    double E = gaussNewtonSystem(btf_, t, L, x, free, H, g);
+    for (int it = 0; it < settings_.lmIterations; ++it) {
+      // Levenberg-Marquardt with Marquardt's diagonal scaling; the floor of 1e-12 of
+      // the largest diagonal keeps gauge directions (the radial part of each centre,
+      // the common scale of an alpha pair) solvable. Steps are projected into the
+      // section 7.2 bounds.
+      const Eigen::VectorXd diag =
+          H.diagonal().cwiseMax(1e-12 * std::max(H.diagonal().maxCoeff(), 1e-300));
+      // Variables on a bound whose descent direction points outwards are held
+      // (an active set); clamping their steps instead stalls the iteration.
+      std::vector<char> held(n, 0);
+      for (int q = 0; q < n; ++q) {
+        const double v = x[free[q]];
+        held[q] = (v <= lo[q] && g[q] > 0.0) || (v >= hi[q] && g[q] < 0.0);
+      }
+      bool accepted = false;
+      while (!accepted && damping < 1e12) {
+        Eigen::MatrixXd A = H;
+        A.diagonal() += damping * diag;
+        Eigen::VectorXd rhs = -g;
+        for (int q = 0; q < n; ++q)
+          if (held[q]) {
+            A.row(q).setZero();
+            A.col(q).setZero();
+            A(q, q) = 1.0;
+            rhs[q] = 0.0;
+          }
+        const Eigen::VectorXd step = A.ldlt().solve(rhs);
+        if (!step.allFinite()) {
+          damping *= 4.0;
+          continue;
+        }
+        for (int q = 0; q < n; ++q) trial[free[q]] = std::clamp(x[free[q]] + step[q], lo[q], hi[q]);
+        const double Et =
+            model::objective(L, trial.data(), btf_.sampling(), btf_.abrdf(t), nullptr);
+        if (Et < E) {
+          accepted = true;
+          std::copy(trial.begin(), trial.end(), x);
+          damping = std::max(damping / 3.0, 1e-9);
+          const bool stalled = E - Et <= 1e-12 * E;
+          E = gaussNewtonSystem(btf_, t, L, x, free, H, g);
+          if (stalled) it = settings_.lmIterations;
+        } else {
+          damping *= 4.0;
+        }
+      }
+      if (!accepted) break;
+    }
+    for (int j = 0; j < L.J; ++j)
+      for (int v = 0; v < L.Np; ++v) {
+        double* xi = x + L.xi(j, v);
+        const double norm = std::sqrt(xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2]);
+        if (norm > 1e-12)
+          for (int a = 0; a < 3; ++a) xi[a] /= norm;
+      }
+    progress.setError(t, E);
+    ++done;
+  });
+  progress.report("polish", int(texels.size()), int(texels.size()), true);
+}
+
+void TexelFitter::replaceLobes(const std::vector<int>& texels, std::vector<double>& params,
+                               std::vector<double>& E, const FitObserver& observer,
+                               Clock::time_point start, FitOutcome& total) {
+  const ParameterLayout& L = layout_;
+  if (L.J < 2) return;
+  const ParameterLayout fewer{L.J - 1, L.Np};
+  const std::size_t n = L.size();
+  for (int pass = 0; pass < settings_.replacementPasses && !total.cancelled; ++pass) {
+    for (int j = 0; j < L.J && !total.cancelled; ++j) {
+      // Drop lobe j, then let the greedy search place a lobe where the residual
+      // of the remaining J - 1 is largest; keep the result only where it is better.
+      std::vector<double> trial(params.size());
+      tbb::parallel_for(std::size_t(0), texels.size(), [&](std::size_t i) {
+        const int t = texels[i];
+        const double* x = params.data() + t * n;
+        std::vector<double> without(fewer.size());
+        for (int k = 0, kk = 0; k < L.J; ++k) {
+          if (k == j) continue;
+          for (int c = 0; c < 3; ++c) without[fewer.mu(kk, c)] = x[L.mu(k, c)];
+          for (int v = 0; v < L.Np; ++v) {
+            for (int a = 0; a < 3; ++a) without[fewer.xi(kk, v) + a] = x[L.xi(k, v) + a];
+            without[fewer.lambda(kk, v)] = x[L.lambda(k, v)];
+          }
+          ++kk;
+        }
+        std::copy(x + L.alphaOffset(), x + L.size(), without.begin() + fewer.alphaOffset());
+        appendGreedyLobe(btf_, t, fewer, without.data(), settings_, bMax_, trial.data() + t * n);
+      });
+      Run run(*this, L, texels, trial, observer, start,
+              "replace lobe " + std::to_string(j + 1) + ": ");
+      run.evaluateErrors(texels);
+      run.optimize(0, settings_.jointIterations);
+      for (int t : texels)
+        if (run.error(t) < E[t]) {
+          E[t] = run.error(t);
+          std::copy(trial.begin() + t * n, trial.begin() + (t + 1) * n, params.begin() + t * n);
+        }
+      total.cancelled = total.cancelled || run.outcome().cancelled;
+      total.evaluations += run.outcome().evaluations;
+      total.abnormal += run.outcome().abnormal;
+    }
+  }
 }
 
 FitOutcome TexelFitter::refine(const std::vector<int>& texels, std::vector<double>& params,

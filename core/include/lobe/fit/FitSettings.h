@@ -28,11 +28,18 @@ struct FitSettings {
   // Lbfgsb keeps the pure L-BFGS-B path of the paper.
   MuSolve muSolve = MuSolve::Exact;
   LobeGrowth growth = LobeGrowth::AllAtOnce;
-  int maxRounds = 6;             // alternation rounds (mu, xi, lambda, alpha)
+  int maxRounds = 2;             // alternation rounds (mu, xi, lambda, alpha)
   double roundTolerance = 1e-4;  // stop when E falls by less than this fraction in a round
   int blockIterations = 10;      // L-BFGS-B iterations per block and round
   // After the alternation, all blocks together (our addition, measured in BENCHMARKS.md).
-  int jointIterations = 80;
+  int jointIterations = 150;
+  // Lobe replacement passes after the fit (TexelFitter::replaceLobes): escapes
+  // local minima where a lobe sits in a poor place; each pass costs J joint solves.
+  int replacementPasses = 0;
+  // Levenberg-Marquardt iterations after everything else (TexelFitter::polish).
+  // Default 20: on the 8x8 default sample it took the SE ratio from 7.33 % to
+  // 6.20 % for twice the time (docs/BENCHMARKS.md).
+  int lmIterations = 20;
   int restarts = 3;  // level-0 style restarts with random extra alphas if Np > 3
 
   // Section 7.2 bounds: mu in [-b_max, b_max] (b_max = max |input|), bandwidths, alphas.
@@ -46,6 +53,10 @@ struct FitSettings {
   double lambdaMax = 32.0;
   double alphaBound = 1.0;
 
+  // L-BFGS-B corrections. 20 rather than the customary 5: the recovery tests
+  // converged about twice as far in the same iterations with 20 than with 6, and
+  // the solver's own cost stays negligible beside one evaluation of E.
+  int lbfgsMemory = 20;
   int batchSize = 2048;  // texels advanced in lockstep at once
   std::uint64_t seed = 1;
 

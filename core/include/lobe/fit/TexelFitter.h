@@ -69,6 +69,17 @@ class TexelFitter {
   };
   class Run;
 
+  // After the fit: each lobe in turn is removed and re-placed by the greedy search
+  // on the residual of the others, then all are refitted; kept where E falls.
+  void replaceLobes(const std::vector<int>& texels, std::vector<double>& params,
+                    std::vector<double>& E, const FitObserver& observer,
+                    std::chrono::steady_clock::time_point start, FitOutcome& total);
+
+  // Levenberg-Marquardt on all free parameters, per texel, in double (the
+  // Gauss-Newton system is assembled on the CPU from the texel's data).
+  void polish(const std::vector<int>& texels, std::vector<double>& params,
+              const FitObserver& observer, std::chrono::steady_clock::time_point start);
+
   // Section 7.2 bounds for parameters [offset, offset + size).
   void bounds(const ParameterLayout& L, int offset, int size, double* lower, double* upper) const;
   // argmin over |mu| <= b_max of sum_c mu_c^T A mu_c - 2 B_c . mu_c (the mu block).

@@ -1,0 +1,22 @@
+#pragma once
+// The Gauss-Newton normal equations of E_err (Eq. 10) for one texel: H = J^T J
+// and g = J^T r over the free parameters, with J the Jacobian of the weighted
+// residuals sqrt(w_k) (rho^ - rho) in every channel. Used by the
+// Levenberg-Marquardt polish of TexelFitter, whose end-game convergence on
+// these zero-or-small-residual problems is far faster than L-BFGS-B's.
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "lobe/model/ParameterLayout.h"
+
+namespace lobe {
+
+class Btf;
+
+// free: indices into the layout of the parameters to differentiate (sorted).
+// Returns E_err at x; H is free.size()^2, g is free.size().
+double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& layout, const double* x,
+                         const std::vector<int>& free, Eigen::MatrixXd& H, Eigen::VectorXd& g);
+
+}  // namespace lobe
