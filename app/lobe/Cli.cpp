@@ -42,7 +42,7 @@ const char* kUsage =
     "  fit INPUT -o PROJECT [--lobes J] [--variates Np] [--param optimized|fixed]\n"
     "      [--threads N] [--seed S] [--time-limit SEC] [--target-se PERCENT] [--report FILE]\n"
     "      [--mu exact|lbfgsb] [--growth all|incremental] [--rounds N] [--joint-iterations N]\n"
-    "      [--lm-iterations N] [--replace-passes N]\n"
+    "      [--lm-iterations N] [--replace-passes N] [--init greedy|paper]\n"
     "  eval PROJECT [--against INPUT] [--json] [--baseline pca]\n"
     "INPUT: a native store (.lbtf), or @default (the embedded sample) / @MATERIAL[:SIZE]\n";
 
@@ -255,7 +255,7 @@ int cmdFit(int argc, char** argv) {
   Args a(argc, argv, 2, {"--resume", "--no-hierarchy"},
          {"-o", "--lobes", "--variates", "--param", "--smooth", "--backend", "--threads", "--seed",
           "--time-limit", "--target-se", "--report", "--mu", "--growth", "--rounds",
-          "--joint-iterations", "--lm-iterations", "--replace-passes"});
+          "--joint-iterations", "--lm-iterations", "--replace-passes", "--init"});
   const std::string input = a.onlyPositional("INPUT");
   if (!a.has("-o")) throw InputError("fit: -o PROJECT is required");
   if (a.has("--smooth") || a.has("--resume"))
@@ -281,6 +281,9 @@ int cmdFit(int argc, char** argv) {
   s.jointIterations = int(a.integer("--joint-iterations", s.jointIterations, 0, 100000));
   s.lmIterations = int(a.integer("--lm-iterations", s.lmIterations, 0, 100000));
   s.replacementPasses = int(a.integer("--replace-passes", s.replacementPasses, 0, 100));
+  const std::string init = a.get("--init", "greedy");
+  if (init != "greedy" && init != "paper") throw InputError("fit: --init must be greedy or paper");
+  s.initialGuess = init == "paper" ? InitialGuessMethod::Paper : InitialGuessMethod::Greedy;
   s.validate();
   const int threads = int(a.integer("--threads", 0, 0, 1024));
   const double timeLimit = a.number("--time-limit", 0.0);
@@ -307,9 +310,9 @@ int cmdFit(int argc, char** argv) {
     progress.update(st);
     if (timeLimit > 0 && st.seconds >= timeLimit) hitTimeLimit = true;
     // The target is judged at the final J only (intermediate J cannot meet it honestly).
-    if (targetSe > 0 && st.seRatioPercent <= targetSe &&
-        st.stage.find("J=" + std::to_string(s.lobes) + ":") != std::string::npos)
-      reachedTarget = true;
+    const bool finalJ = s.growth == LobeGrowth::AllAtOnce ||
+                        st.stage.find("J=" + std::to_string(s.lobes) + ":") != std::string::npos;
+    if (targetSe > 0 && st.seRatioPercent <= targetSe && finalJ) reachedTarget = true;
   };
   observer.cancelled = [&] { return hitTimeLimit || reachedTarget; };
   std::vector<double> params;

@@ -80,7 +80,10 @@ struct Recovery {
     settings.lobes = 3;
     settings.variates = 3;
     L = settings.layout();
-    for (std::uint64_t seed = 1; seed <= 6; ++seed) truths.push_back(truthParameters(L, seed));
+    const std::uint64_t first =
+        std::getenv("LOBE_TEST_SEED0") ? std::atoi(std::getenv("LOBE_TEST_SEED0")) : 1;
+    for (std::uint64_t seed = first; seed < first + 6; ++seed)
+      truths.push_back(truthParameters(L, seed));
     btf = synthesise(L, truths);
   }
 };
@@ -91,14 +94,18 @@ struct Recovery {
 // polish. Without the last two the fits stall between 3e-3 and 0.4 percent.
 TEST(TexelFitter, RecoversKnownLobesFromTheInitialGuess) {
   Recovery r;
-  CpuGradientBackend backend;
+  CpuGradientBackend backend(std::getenv("LOBE_TEST_DOUBLE") ? Precision::Double
+                                                             : Precision::Float);
   FitSettings s = r.settings;
   s.growth = LobeGrowth::Incremental;
   s.maxRounds = 3;
   s.blockIterations = 12;
   s.jointIterations = 150;
-  s.replacementPasses = 2;
+  s.replacementPasses = 3;
   s.lmIterations = 300;
+  if (const char* e = std::getenv("LOBE_TEST_REPLACE")) s.replacementPasses = std::atoi(e);
+  if (const char* e = std::getenv("LOBE_TEST_LM")) s.lmIterations = std::atoi(e);
+  if (const char* e = std::getenv("LOBE_TEST_JOINT")) s.jointIterations = std::atoi(e);
   TexelFitter fitter(backend, r.btf, s);
   std::vector<double> params;
   fitter.fit(allTexels(r.btf), params);

@@ -10,15 +10,24 @@
 
 namespace lobe {
 
+// The Jacobian has structure that a plain J^T J ignores. For channel c the row of
+// a lobe-local parameter q of lobe j (its centres and bandwidths) is
+// mu_jc d_q, with d_q = sqrt(w) G_j dE_j/dq the same for every channel; a mu row
+// is sqrt(w) G_j in its own channel only; an alpha row is a_c = sum_j mu_jc A_j.
+// So the local-local block is (sum_k d d^T) scaled blockwise by
+// M_jj' = sum_c mu_jc mu_j'c: one rank update of the lobe-local vector instead
+// of three of the whole row, about 4x fewer operations for J = 8, Np = 3.
 double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, const double* x,
-                         const std::vector<int>& free, Eigen::MatrixXd& H, Eigen::VectorXd& g) {
+                         const std::vector<int>& free, Eigen::MatrixXd& Hfree,
+                         Eigen::VectorXd& gfree) {
+  using Eigen::MatrixXd;
   using Eigen::Vector3d;
-  const int K = btf.pairCount(), J = L.J, Np = L.Np, n = int(free.size());
+  using Eigen::VectorXd;
+  const int K = btf.pairCount(), J = L.J, Np = L.Np;
+  const int perLobe = 4 * Np;  // xi (3) and lambda (1) per variate
+  const int nLocal = J * perLobe, nAlpha = 2 * Np;
   const Sampling& S = btf.sampling();
   const float* rho = btf.abrdf(texel);
-  // Column of each layout entry in the free set, or -1.
-  std::vector<int> column(L.size(), -1);
-  for (int i = 0; i < n; ++i) column[free[i]] = i;
 
   std::vector<Vector3d> xiHat(J * Np);
   std::vector<double> invNorm(J * Np);
@@ -29,23 +38,34 @@ double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, co
       xiHat[j * Np + v] = xi / norm;
       invNorm[j * Np + v] = 1.0 / norm;
     }
+  Eigen::Matrix<double, Eigen::Dynamic, 3> mu(J, 3);
+  for (int j = 0; j < J; ++j)
+    for (int c = 0; c < 3; ++c) mu(j, c) = x[L.mu(j, c)];
 
-  // Rows are assembled in chunks and folded into H with a rank update (GEMM speed).
-  constexpr int kRows = 3 * 128;
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> B(kRows, n);
-  Eigen::VectorXd r(kRows);
-  H.setZero(n, n);
-  g.setZero(n);
+  constexpr int kChunk = 128;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> D(kChunk, nLocal),
+      Gm(kChunk, J);
+  MatrixXd SDD = MatrixXd::Zero(nLocal, nLocal), GG = MatrixXd::Zero(J, J),
+           GD = MatrixXd::Zero(J, nLocal);
+  MatrixXd AA = MatrixXd::Zero(nAlpha, nAlpha), AD = MatrixXd::Zero(nAlpha, nLocal);
+  MatrixXd AG = MatrixXd::Zero(nAlpha, 3 * J);  // alpha x mu(j, c)
+  VectorXd gMu = VectorXd::Zero(3 * J), gLocal = VectorXd::Zero(nLocal),
+           gAlpha = VectorXd::Zero(nAlpha);
   double E = 0.0;
+
   std::vector<Vector3d> psi(Np), u(Np);
-  std::vector<double> G(J), dEdPsiScale(J);
+  std::vector<double> G(J);
   std::vector<char> live(J);
-  int row = 0;
+  MatrixXd A(J, nAlpha);  // per sample: sqrt(w) G_j dE_j/dalpha
+  Eigen::Matrix<double, Eigen::Dynamic, 3> aRows(nAlpha, 3);
+  MatrixXd W(J, nAlpha);
+  int m = 0;
   auto flush = [&] {
-    if (row == 0) return;
-    H.selfadjointView<Eigen::Lower>().rankUpdate(B.topRows(row).transpose());
-    g.noalias() += B.topRows(row).transpose() * r.head(row);
-    row = 0;
+    if (m == 0) return;
+    SDD.selfadjointView<Eigen::Lower>().rankUpdate(D.topRows(m).transpose());
+    GG.noalias() += Gm.topRows(m).transpose() * Gm.topRows(m);
+    GD.noalias() += Gm.topRows(m).transpose() * D.topRows(m);
+    m = 0;
   };
   for (int k = 0; k < K; ++k) {
     const Vector3d& l = S.light(k).w;
@@ -61,45 +81,108 @@ double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, co
       for (int v = 0; v < Np; ++v) e += x[L.lambda(j, v)] * (psi[v].dot(xiHat[j * Np + v]) - 1.0);
       live[j] = e <= model::kExponentMax;
       G[j] = std::exp(std::min(e, model::kExponentMax));
-      for (int c = 0; c < 3; ++c) model[c] += x[L.mu(j, c)] * G[j];
+      model += mu.row(j).transpose() * G[j];
     }
-    for (int c = 0; c < 3; ++c) {
-      auto b = B.row(row);
-      b.setZero();
-      const double res = sw * (model[c] - rho[3 * k + c]);
-      r[row] = res;
-      E += res * res;
-      Eigen::Vector3d dPsiTotal[8];  // dE/dpsi_v for this channel, Np <= 8 (FitSettings)
-      for (int v = 0; v < Np; ++v) dPsiTotal[v].setZero();
-      for (int j = 0; j < J; ++j) {
-        if (const int col = column[L.mu(j, c)]; col >= 0) b[col] = sw * G[j];
-        if (!live[j]) continue;
-        const double a = sw * x[L.mu(j, c)] * G[j];  // d residual / d exponent_j
-        for (int v = 0; v < Np; ++v) {
-          const int jn = j * Np + v;
-          const double d = psi[v].dot(xiHat[jn]);
-          const double lambda = x[L.lambda(j, v)];
-          if (const int col = column[L.lambda(j, v)]; col >= 0) b[col] = a * (d - 1.0);
-          const Vector3d dXi = (psi[v] - xiHat[jn] * d) * invNorm[jn] * (a * lambda);
-          for (int q = 0; q < 3; ++q)
-            if (const int col = column[L.xi(j, v) + q]; col >= 0) b[col] = dXi[q];
-          dPsiTotal[v] += (a * lambda) * xiHat[jn];
-        }
-      }
+    Vector3d r;
+    for (int c = 0; c < 3; ++c) r[c] = sw * (model[c] - rho[3 * k + c]);
+    E += r.squaredNorm();
+
+    // Lobe-local derivatives d (channel-free) and the alpha derivatives A_j.
+    auto d = D.row(m);
+    A.setZero();
+    for (int j = 0; j < J; ++j) {
+      Gm(m, j) = sw * G[j];
+      const double a = live[j] ? sw * G[j] : 0.0;
       for (int v = 0; v < Np; ++v) {
-        const int c0 = column[L.alpha(v, 0)], c1 = column[L.alpha(v, 1)];
-        if (c0 < 0 && c1 < 0) continue;
-        // dpsi/du = (I - psi psi^T) / s with s = sqrt(|u|^2 + eps^2) (Eq. 12 guard).
+        const int jn = j * Np + v;
+        const double dot = psi[v].dot(xiHat[jn]);
+        const double lambda = x[L.lambda(j, v)];
+        const Vector3d dXi = (psi[v] - xiHat[jn] * dot) * (invNorm[jn] * a * lambda);
+        const int base = j * perLobe + 4 * v;
+        d[base] = dXi[0];
+        d[base + 1] = dXi[1];
+        d[base + 2] = dXi[2];
+        d[base + 3] = a * (dot - 1.0);
+        if (a == 0.0) continue;
+        // dpsi/du = (I - psi psi^T) / s, s = sqrt(|u|^2 + eps^2) (Eq. 12 guard).
         const double s = std::sqrt(u[v].squaredNorm() + model::kPsiEpsilon * model::kPsiEpsilon);
-        const Vector3d dU = (dPsiTotal[v] - psi[v] * psi[v].dot(dPsiTotal[v])) / s;
-        if (c0 >= 0) b[c0] = dU.dot(l);
-        if (c1 >= 0) b[c1] = dU.dot(vv);
+        const Vector3d q = a * lambda * xiHat[jn];
+        const Vector3d dU = (q - psi[v] * psi[v].dot(q)) / s;
+        A(j, 2 * v) = dU.dot(l);
+        A(j, 2 * v + 1) = dU.dot(vv);
       }
-      if (++row == kRows) flush();
     }
+    // Per-channel alpha rows a_c and the lobe weights of the alpha-local block.
+    aRows.noalias() = A.transpose() * mu;  // nAlpha x 3
+    AA.noalias() += aRows * aRows.transpose();
+    W.noalias() = mu * aRows.transpose();  // J x nAlpha: sum_c mu_jc a_c,i
+    for (int j = 0; j < J; ++j)
+      for (int i = 0; i < nAlpha; ++i) {
+        const double w = W(j, i);
+        if (w != 0.0) AD.block(i, j * perLobe, 1, perLobe) += w * d.segment(j * perLobe, perLobe);
+      }
+    for (int j = 0; j < J; ++j)
+      for (int c = 0; c < 3; ++c) AG.col(3 * j + c) += aRows.col(c) * Gm(m, j);
+    // Gradient J^T r.
+    for (int j = 0; j < J; ++j) {
+      for (int c = 0; c < 3; ++c) gMu[3 * j + c] += r[c] * Gm(m, j);
+      gLocal.segment(j * perLobe, perLobe) +=
+          mu.row(j).dot(r) * d.segment(j * perLobe, perLobe).transpose();
+    }
+    gAlpha += aRows * r;
+    if (++m == kChunk) flush();
   }
   flush();
-  H.triangularView<Eigen::StrictlyUpper>() = H.transpose();
+  SDD.triangularView<Eigen::StrictlyUpper>() = SDD.transpose();
+
+  // Assemble in the layout's order, then keep the free rows and columns.
+  const int n = L.size();
+  MatrixXd H = MatrixXd::Zero(n, n);
+  VectorXd g = VectorXd::Zero(n);
+  auto localIndex = [&](int j, int q) {  // q in [0, perLobe): (v, 0..2) centre, (v, 3) bandwidth
+    const int v = q / 4, a = q % 4;
+    return a < 3 ? L.xi(j, v) + a : L.lambda(j, v);
+  };
+  const MatrixXd M = mu * mu.transpose();
+  for (int j = 0; j < J; ++j) {
+    for (int jj = 0; jj < J; ++jj) {
+      for (int c = 0; c < 3; ++c) H(L.mu(j, c), L.mu(jj, c)) = GG(j, jj);
+      for (int p = 0; p < perLobe; ++p)
+        for (int q = 0; q < perLobe; ++q)
+          H(localIndex(j, p), localIndex(jj, q)) =
+              M(j, jj) * SDD(j * perLobe + p, jj * perLobe + q);
+      for (int c = 0; c < 3; ++c)
+        for (int q = 0; q < perLobe; ++q) {
+          const double h = GD(j, jj * perLobe + q) * mu(jj, c);
+          H(L.mu(j, c), localIndex(jj, q)) = h;
+          H(localIndex(jj, q), L.mu(j, c)) = h;
+        }
+    }
+    for (int c = 0; c < 3; ++c) g[L.mu(j, c)] = gMu[3 * j + c];
+    for (int q = 0; q < perLobe; ++q) g[localIndex(j, q)] = gLocal[j * perLobe + q];
+  }
+  for (int i = 0; i < nAlpha; ++i) {
+    const int ai = L.alphaOffset() + i;
+    for (int ii = 0; ii < nAlpha; ++ii) H(ai, L.alphaOffset() + ii) = AA(i, ii);
+    for (int j = 0; j < J; ++j) {
+      for (int q = 0; q < perLobe; ++q) {
+        H(ai, localIndex(j, q)) = AD(i, j * perLobe + q);
+        H(localIndex(j, q), ai) = AD(i, j * perLobe + q);
+      }
+      for (int c = 0; c < 3; ++c) {
+        H(ai, L.mu(j, c)) = AG(i, 3 * j + c);
+        H(L.mu(j, c), ai) = AG(i, 3 * j + c);
+      }
+    }
+    g[ai] = gAlpha[i];
+  }
+  const int nf = int(free.size());
+  Hfree.resize(nf, nf);
+  gfree.resize(nf);
+  for (int a = 0; a < nf; ++a) {
+    gfree[a] = g[free[a]];
+    for (int b = 0; b < nf; ++b) Hfree(a, b) = H(free[a], free[b]);
+  }
   return E;
 }
 

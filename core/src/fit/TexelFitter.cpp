@@ -36,7 +36,26 @@ class TexelFitter::Run {
         start_(start),
         prefix_(std::move(stagePrefix)) {
     for (int t : texels) totalNorm2_ += f_.norm2_[t];
-    E_.assign(f_.btf_.texelCount(), 0.0);
+    // Until a texel is evaluated it counts as the zero model (100 %), so live
+    // samples taken during the initial guess never flatter the fit.
+    E_ = f_.norm2_;
+  }
+
+  // Continues the errors of an earlier stage (incremental J, lobe replacement).
+  void inheritErrors(const Run& earlier) { E_ = earlier.E_; }
+  const std::vector<double>& errors() const { return E_; }
+
+  // fn(i) for i in [0, count), in parallel slices small enough that progress
+  // and cancellation are seen several times a second.
+  // perThread: texels per thread and slice (the stage's cost per texel decides it).
+  template <class F>
+  void sliced(std::size_t count, const std::string& stage, F&& fn, std::size_t perThread = 4) {
+    const std::size_t slice = perThread * std::size_t(tbb::this_task_arena::max_concurrency());
+    for (std::size_t b = 0; b < count && !cancelled(); b += slice) {
+      const std::size_t e = std::min(count, b + slice);
+      tbb::parallel_for(b, e, fn);
+      report(stage, int(e), int(count), false);
+    }
   }
 
   double* x(int t) { return params_.data() + std::size_t(t) * L_.size(); }
@@ -398,7 +417,8 @@ FitOutcome TexelFitter::fit(const std::vector<int>& texels, std::vector<double>&
     std::unique_ptr<Run> last;
     if (settings_.growth == LobeGrowth::AllAtOnce) {
       last = std::make_unique<Run>(*this, layout_, texels, trial, observer, start, restart);
-      tbb::parallel_for(std::size_t(0), texels.size(), [&](std::size_t i) {
+      last->report("initial guess", 0, int(texels.size()), true);
+      last->sliced(texels.size(), "initial guess", [&](std::size_t i) {
         initialGuess(btf_, texels[i], settings_, alphas, bMax_, last->x(texels[i]));
       });
       last->evaluateErrors(texels);
@@ -411,19 +431,22 @@ FitOutcome TexelFitter::fit(const std::vector<int>& texels, std::vector<double>&
       std::vector<double> current(std::size_t(btf_.texelCount()) * from.size());
       for (int t : texels)
         std::copy(alphas.begin(), alphas.end(), current.begin() + t * from.size());
+      std::unique_ptr<Run> previous;
       for (int j = 1; j <= layout_.J && !total.cancelled; ++j) {
         const ParameterLayout to{j, Np};
         const bool final = j == layout_.J;
         std::vector<double> intermediate;
         std::vector<double>& next = final ? trial : intermediate;
         next.assign(std::size_t(btf_.texelCount()) * to.size(), 0.0);
-        tbb::parallel_for(std::size_t(0), texels.size(), [&](std::size_t i) {
+        auto run = std::make_unique<Run>(*this, to, texels, next, observer, start,
+                                         restart + "J=" + std::to_string(j) + ": ");
+        if (previous) run->inheritErrors(*previous);
+        run->report("add lobe", 0, int(texels.size()), true);
+        run->sliced(texels.size(), "add lobe", [&](std::size_t i) {
           const int t = texels[i];
           appendGreedyLobe(btf_, t, from, current.data() + std::size_t(t) * from.size(), settings_,
                            bMax_, next.data() + std::size_t(t) * to.size());
         });
-        auto run = std::make_unique<Run>(*this, to, texels, next, observer, start,
-                                         restart + "J=" + std::to_string(j) + ": ");
         run->evaluateErrors(texels);
         run->optimize(final ? settings_.maxRounds : std::min(settings_.maxRounds, 3),
                       final ? settings_.jointIterations : settings_.jointIterations / 3);
@@ -431,6 +454,7 @@ FitOutcome TexelFitter::fit(const std::vector<int>& texels, std::vector<double>&
           accumulate(*run);
           current.swap(next);
           from = to;
+          previous = std::move(run);
         } else {
           last = std::move(run);
         }
@@ -448,13 +472,15 @@ FitOutcome TexelFitter::fit(const std::vector<int>& texels, std::vector<double>&
     accumulate(*last);
   }
   replaceLobes(texels, params, bestE, observer, start, total);
-  if (settings_.lmIterations > 0 && !total.cancelled) polish(texels, params, observer, start);
+  if (settings_.lmIterations > 0 && !total.cancelled)
+    polish(texels, params, bestE, observer, start);
   total.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return total;
 }
 
 void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& params,
-                         const FitObserver& observer, Clock::time_point start) {
+                         std::vector<double>& errors, const FitObserver& observer,
+                         Clock::time_point start) {
   const ParameterLayout& L = layout_;
   const bool optimizedAlpha = settings_.parameterization == Parameterization::Optimized;
   std::vector<int> free;
@@ -462,73 +488,77 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
   const int n = int(free.size());
   std::vector<double> lo(n), hi(n);
   bounds(L, 0, n, lo.data(), hi.data());
-  std::atomic<int> done{0};
   Run progress(*this, L, texels, params, observer, start, "");
-  tbb::parallel_for(std::size_t(0), texels.size(), [&](std::size_t i) {
-    const int t = texels[i];
-    double* x = params.data() + std::size_t(t) * L.size();
-    Eigen::MatrixXd H;
-    Eigen::VectorXd g;
-    std::vector<double> trial(x, x + L.size());
-    double damping = 1e-3;
-    double E = gaussNewtonSystem(btf_, t, L, x, free, H, g);
-    for (int it = 0; it < settings_.lmIterations; ++it) {
-      // Levenberg-Marquardt with Marquardt's diagonal scaling; the floor of 1e-12 of
-      // the largest diagonal keeps gauge directions (the radial part of each centre,
-      // the common scale of an alpha pair) solvable. Steps are projected into the
-      // section 7.2 bounds.
-      const Eigen::VectorXd diag =
-          H.diagonal().cwiseMax(1e-12 * std::max(H.diagonal().maxCoeff(), 1e-300));
-      // Variables on a bound whose descent direction points outwards are held
-      // (an active set); clamping their steps instead stalls the iteration.
-      std::vector<char> held(n, 0);
-      for (int q = 0; q < n; ++q) {
-        const double v = x[free[q]];
-        held[q] = (v <= lo[q] && g[q] > 0.0) || (v >= hi[q] && g[q] < 0.0);
-      }
-      bool accepted = false;
-      while (!accepted && damping < 1e12) {
-        Eigen::MatrixXd A = H;
-        A.diagonal() += damping * diag;
-        Eigen::VectorXd rhs = -g;
-        for (int q = 0; q < n; ++q)
-          if (held[q]) {
-            A.row(q).setZero();
-            A.col(q).setZero();
-            A(q, q) = 1.0;
-            rhs[q] = 0.0;
+  for (int t : texels) progress.setError(t, errors[t]);
+  progress.sliced(
+      texels.size(), "polish",
+      [&](std::size_t i) {
+        const int t = texels[i];
+        double* x = params.data() + std::size_t(t) * L.size();
+        Eigen::MatrixXd H;
+        Eigen::VectorXd g;
+        std::vector<double> trial(x, x + L.size());
+        double damping = 1e-3;
+        double E = gaussNewtonSystem(btf_, t, L, x, free, H, g);
+        for (int it = 0; it < settings_.lmIterations; ++it) {
+          // Levenberg-Marquardt with Marquardt's diagonal scaling; the floor of 1e-12 of
+          // the largest diagonal keeps gauge directions (the radial part of each centre,
+          // the common scale of an alpha pair) solvable. Steps are projected into the
+          // section 7.2 bounds.
+          const Eigen::VectorXd diag =
+              H.diagonal().cwiseMax(1e-12 * std::max(H.diagonal().maxCoeff(), 1e-300));
+          // Variables on a bound whose descent direction points outwards are held
+          // (an active set); clamping their steps instead stalls the iteration.
+          std::vector<char> held(n, 0);
+          for (int q = 0; q < n; ++q) {
+            const double v = x[free[q]];
+            held[q] = (v <= lo[q] && g[q] > 0.0) || (v >= hi[q] && g[q] < 0.0);
           }
-        const Eigen::VectorXd step = A.ldlt().solve(rhs);
-        if (!step.allFinite()) {
-          damping *= 4.0;
-          continue;
+          bool accepted = false;
+          while (!accepted && damping < 1e12) {
+            Eigen::MatrixXd A = H;
+            A.diagonal() += damping * diag;
+            Eigen::VectorXd rhs = -g;
+            for (int q = 0; q < n; ++q)
+              if (held[q]) {
+                A.row(q).setZero();
+                A.col(q).setZero();
+                A(q, q) = 1.0;
+                rhs[q] = 0.0;
+              }
+            const Eigen::VectorXd step = A.ldlt().solve(rhs);
+            if (!step.allFinite()) {
+              damping *= 4.0;
+              continue;
+            }
+            for (int q = 0; q < n; ++q)
+              trial[free[q]] = std::clamp(x[free[q]] + step[q], lo[q], hi[q]);
+            const double Et =
+                model::objective(L, trial.data(), btf_.sampling(), btf_.abrdf(t), nullptr);
+            if (Et < E) {
+              accepted = true;
+              std::copy(trial.begin(), trial.end(), x);
+              damping = std::max(damping / 3.0, 1e-9);
+              const bool stalled = E - Et <= 1e-12 * E;
+              E = gaussNewtonSystem(btf_, t, L, x, free, H, g);
+              if (stalled) it = settings_.lmIterations;
+            } else {
+              damping *= 4.0;
+            }
+          }
+          if (!accepted) break;
         }
-        for (int q = 0; q < n; ++q) trial[free[q]] = std::clamp(x[free[q]] + step[q], lo[q], hi[q]);
-        const double Et =
-            model::objective(L, trial.data(), btf_.sampling(), btf_.abrdf(t), nullptr);
-        if (Et < E) {
-          accepted = true;
-          std::copy(trial.begin(), trial.end(), x);
-          damping = std::max(damping / 3.0, 1e-9);
-          const bool stalled = E - Et <= 1e-12 * E;
-          E = gaussNewtonSystem(btf_, t, L, x, free, H, g);
-          if (stalled) it = settings_.lmIterations;
-        } else {
-          damping *= 4.0;
-        }
-      }
-      if (!accepted) break;
-    }
-    for (int j = 0; j < L.J; ++j)
-      for (int v = 0; v < L.Np; ++v) {
-        double* xi = x + L.xi(j, v);
-        const double norm = std::sqrt(xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2]);
-        if (norm > 1e-12)
-          for (int a = 0; a < 3; ++a) xi[a] /= norm;
-      }
-    progress.setError(t, E);
-    ++done;
-  });
+        for (int j = 0; j < L.J; ++j)
+          for (int v = 0; v < L.Np; ++v) {
+            double* xi = x + L.xi(j, v);
+            const double norm = std::sqrt(xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2]);
+            if (norm > 1e-12)
+              for (int a = 0; a < 3; ++a) xi[a] /= norm;
+          }
+        progress.setError(t, E);
+        errors[t] = E;
+      },
+      1);
   progress.report("polish", int(texels.size()), int(texels.size()), true);
 }
 
@@ -544,7 +574,10 @@ void TexelFitter::replaceLobes(const std::vector<int>& texels, std::vector<doubl
       // Drop lobe j, then let the greedy search place a lobe where the residual
       // of the remaining J - 1 is largest; keep the result only where it is better.
       std::vector<double> trial(params.size());
-      tbb::parallel_for(std::size_t(0), texels.size(), [&](std::size_t i) {
+      Run run(*this, L, texels, trial, observer, start,
+              "replace lobe " + std::to_string(j + 1) + ": ");
+      for (int t : texels) run.setError(t, E[t]);
+      run.sliced(texels.size(), "re-place", [&](std::size_t i) {
         const int t = texels[i];
         const double* x = params.data() + t * n;
         std::vector<double> without(fewer.size());
@@ -560,8 +593,6 @@ void TexelFitter::replaceLobes(const std::vector<int>& texels, std::vector<doubl
         std::copy(x + L.alphaOffset(), x + L.size(), without.begin() + fewer.alphaOffset());
         appendGreedyLobe(btf_, t, fewer, without.data(), settings_, bMax_, trial.data() + t * n);
       });
-      Run run(*this, L, texels, trial, observer, start,
-              "replace lobe " + std::to_string(j + 1) + ": ");
       run.evaluateErrors(texels);
       run.optimize(0, settings_.jointIterations);
       for (int t : texels)

@@ -1,6 +1,6 @@
 #pragma once
 // The CPU GradientBackend: TBB over the texels of a batch, and per texel a
-// chunked, auto-vectorised sample loop (float by default, double on request).
+// chunked sample loop in explicit SIMD blocks (float by default, double on request).
 
 #include <memory>
 #include <vector>

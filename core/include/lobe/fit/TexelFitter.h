@@ -78,7 +78,8 @@ class TexelFitter {
   // Levenberg-Marquardt on all free parameters, per texel, in double (the
   // Gauss-Newton system is assembled on the CPU from the texel's data).
   void polish(const std::vector<int>& texels, std::vector<double>& params,
-              const FitObserver& observer, std::chrono::steady_clock::time_point start);
+              std::vector<double>& errors, const FitObserver& observer,
+              std::chrono::steady_clock::time_point start);
 
   // Section 7.2 bounds for parameters [offset, offset + size).
   void bounds(const ParameterLayout& L, int offset, int size, double* lower, double* upper) const;

@@ -1,0 +1,158 @@
+// The structured Gauss-Newton assembly against a plain J^T J over explicit
+// Jacobian rows, and the Jacobian itself against the analytic gradient of Eq. (10).
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+#include "ModelTestUtil.h"
+#include "lobe/btf/Btf.h"
+#include "lobe/fit/GaussNewtonSystem.h"
+#include "lobe/model/ModelConstants.h"
+#include "lobe/model/SrbfReference.h"
+
+namespace lobe {
+namespace {
+
+using Eigen::Vector3d;
+
+// Every Jacobian row written out (3 rows per pair), folded by a rank update.
+double naiveGaussNewton(const Btf& btf, int texel, const ParameterLayout& L, const double* x,
+                        const std::vector<int>& free, Eigen::MatrixXd& H, Eigen::VectorXd& g) {
+  using Eigen::Vector3d;
+  const int K = btf.pairCount(), J = L.J, Np = L.Np, n = int(free.size());
+  const Sampling& S = btf.sampling();
+  const float* rho = btf.abrdf(texel);
+  // Column of each layout entry in the free set, or -1.
+  std::vector<int> column(L.size(), -1);
+  for (int i = 0; i < n; ++i) column[free[i]] = i;
+
+  std::vector<Vector3d> xiHat(J * Np);
+  std::vector<double> invNorm(J * Np);
+  for (int j = 0; j < J; ++j)
+    for (int v = 0; v < Np; ++v) {
+      const Vector3d xi(x[L.xi(j, v)], x[L.xi(j, v) + 1], x[L.xi(j, v) + 2]);
+      const double norm = std::max(xi.norm(), model::kCentreNormMin);
+      xiHat[j * Np + v] = xi / norm;
+      invNorm[j * Np + v] = 1.0 / norm;
+    }
+
+  // Rows are assembled in chunks and folded into H with a rank update (GEMM speed).
+  constexpr int kRows = 3 * 128;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> B(kRows, n);
+  Eigen::VectorXd r(kRows);
+  H.setZero(n, n);
+  g.setZero(n);
+  double E = 0.0;
+  std::vector<Vector3d> psi(Np), u(Np);
+  std::vector<double> G(J), dEdPsiScale(J);
+  std::vector<char> live(J);
+  int row = 0;
+  auto flush = [&] {
+    if (row == 0) return;
+    H.selfadjointView<Eigen::Lower>().rankUpdate(B.topRows(row).transpose());
+    g.noalias() += B.topRows(row).transpose() * r.head(row);
+    row = 0;
+  };
+  for (int k = 0; k < K; ++k) {
+    const Vector3d& l = S.light(k).w;
+    const Vector3d& vv = S.view(k).w;
+    const double sw = std::sqrt(double(S.weight(k)));
+    for (int v = 0; v < Np; ++v) {
+      u[v] = x[L.alpha(v, 0)] * l + x[L.alpha(v, 1)] * vv;
+      psi[v] = model::psi(x[L.alpha(v, 0)], x[L.alpha(v, 1)], l, vv);
+    }
+    Vector3d model = Vector3d::Zero();
+    for (int j = 0; j < J; ++j) {
+      double e = 0.0;
+      for (int v = 0; v < Np; ++v) e += x[L.lambda(j, v)] * (psi[v].dot(xiHat[j * Np + v]) - 1.0);
+      live[j] = e <= model::kExponentMax;
+      G[j] = std::exp(std::min(e, model::kExponentMax));
+      for (int c = 0; c < 3; ++c) model[c] += x[L.mu(j, c)] * G[j];
+    }
+    for (int c = 0; c < 3; ++c) {
+      auto b = B.row(row);
+      b.setZero();
+      const double res = sw * (model[c] - rho[3 * k + c]);
+      r[row] = res;
+      E += res * res;
+      Eigen::Vector3d dPsiTotal[8];  // dE/dpsi_v for this channel, Np <= 8 (FitSettings)
+      for (int v = 0; v < Np; ++v) dPsiTotal[v].setZero();
+      for (int j = 0; j < J; ++j) {
+        if (const int col = column[L.mu(j, c)]; col >= 0) b[col] = sw * G[j];
+        if (!live[j]) continue;
+        const double a = sw * x[L.mu(j, c)] * G[j];  // d residual / d exponent_j
+        for (int v = 0; v < Np; ++v) {
+          const int jn = j * Np + v;
+          const double d = psi[v].dot(xiHat[jn]);
+          const double lambda = x[L.lambda(j, v)];
+          if (const int col = column[L.lambda(j, v)]; col >= 0) b[col] = a * (d - 1.0);
+          const Vector3d dXi = (psi[v] - xiHat[jn] * d) * invNorm[jn] * (a * lambda);
+          for (int q = 0; q < 3; ++q)
+            if (const int col = column[L.xi(j, v) + q]; col >= 0) b[col] = dXi[q];
+          dPsiTotal[v] += (a * lambda) * xiHat[jn];
+        }
+      }
+      for (int v = 0; v < Np; ++v) {
+        const int c0 = column[L.alpha(v, 0)], c1 = column[L.alpha(v, 1)];
+        if (c0 < 0 && c1 < 0) continue;
+        // dpsi/du = (I - psi psi^T) / s with s = sqrt(|u|^2 + eps^2) (Eq. 12 guard).
+        const double s = std::sqrt(u[v].squaredNorm() + model::kPsiEpsilon * model::kPsiEpsilon);
+        const Vector3d dU = (dPsiTotal[v] - psi[v] * psi[v].dot(dPsiTotal[v])) / s;
+        if (c0 >= 0) b[c0] = dU.dot(l);
+        if (c1 >= 0) b[c1] = dU.dot(vv);
+      }
+      if (++row == kRows) flush();
+    }
+  }
+  flush();
+  H.triangularView<Eigen::StrictlyUpper>() = H.transpose();
+  return E;
+}
+
+void expectSystemsMatch(const ParameterLayout& L, const std::vector<double>& x, const Btf& btf,
+                        const std::vector<int>& free) {
+  Eigen::MatrixXd H, Hn;
+  Eigen::VectorXd g, gn;
+  const double E = gaussNewtonSystem(btf, 0, L, x.data(), free, H, g);
+  const double En = naiveGaussNewton(btf, 0, L, x.data(), free, Hn, gn);
+  EXPECT_NEAR(E, En, 1e-12 * En);
+  const double hScale = Hn.cwiseAbs().maxCoeff(), gScale = gn.cwiseAbs().maxCoeff();
+  EXPECT_LE((H - Hn).cwiseAbs().maxCoeff(), 1e-10 * hScale);
+  EXPECT_LE((g - gn).cwiseAbs().maxCoeff(), 1e-10 * gScale);
+  // J^T r is half the gradient of E (Eq. 10): an independent check of the rows.
+  std::vector<double> grad(L.size());
+  model::objective(L, x.data(), btf.sampling(), btf.abrdf(0), grad.data());
+  for (std::size_t i = 0; i < free.size(); ++i)
+    EXPECT_NEAR(2.0 * g[i], grad[free[i]], 1e-9 * 2 * gScale);
+}
+
+TEST(GaussNewtonSystem, StructuredAssemblyMatchesExplicitRows) {
+  for (int seed = 1; seed <= 3; ++seed) {
+    const ParameterLayout L{4, 3};
+    const Btf btf = testing::randomBtf(1, testing::randomSampling(9, 8, 85.0, seed), seed);
+    auto x = testing::randomParameters(L, 10 + seed, 0.5, 6.0);
+    x[L.alpha(0, 0)] = 1.0;  // a degenerate Eq. (12) pair at l = v
+    x[L.alpha(0, 1)] = -1.0;
+    std::vector<int> all(L.size()), fixed(L.alphaOffset());
+    for (int i = 0; i < L.size(); ++i) all[i] = i;
+    for (int i = 0; i < L.alphaOffset(); ++i) fixed[i] = i;
+    expectSystemsMatch(L, x, btf, all);
+    expectSystemsMatch(L, x, btf, fixed);
+  }
+}
+
+TEST(GaussNewtonSystem, CappedLobesAndSixVariates) {
+  const ParameterLayout L{3, 6};
+  const Btf btf = testing::randomBtf(1, testing::randomSampling(6, 6, 80.0, 5), 5);
+  auto x = testing::randomParameters(L, 55, 0.5, 3.0);
+  for (int n = 0; n < L.Np; ++n) x[L.lambda(2, n)] = -32.0;  // drives lobe 2 over the exponent cap
+  std::vector<int> all(L.size());
+  for (int i = 0; i < L.size(); ++i) all[i] = i;
+  expectSystemsMatch(L, x, btf, all);
+}
+
+}  // namespace
+}  // namespace lobe
