@@ -9,6 +9,7 @@
 
 #include "lobe/btf/Btf.h"
 #include "lobe/fit/CpuGradientBackend.h"
+#include "lobe/fit/InitialGuess.h"
 #include "lobe/fit/TexelFitter.h"
 #include "lobe/model/SrbfReference.h"
 
@@ -136,6 +137,44 @@ TEST(TexelFitter, ConvergesToTheTruthFromNearby) {
   fitter.refine(allTexels(r.btf), params);
   for (int t = 0; t < r.btf.texelCount(); ++t)
     EXPECT_LT(seRatioPercent(r.L, r.btf, params, t), 1e-4) << "seed " << t + 1;
+}
+
+// Np > 3 (section 7.1): restarts with other random extra alphas keep the best
+// per texel, so they can never end worse than the first start alone, and the
+// first three alphas still start at halfway, light and view.
+TEST(TexelFitter, RestartsForExtraVariatesKeepTheBestPerTexel) {
+  Recovery r;  // J = 3 data; fitted with Np = 4
+  FitSettings s;
+  s.lobes = 3;
+  s.variates = 4;
+  s.lmIterations = 5;
+  s.jointIterations = 40;
+  const ParameterLayout L = s.layout();
+  CpuGradientBackend backend;
+  s.restarts = 1;
+  TexelFitter one(backend, r.btf, s);
+  std::vector<double> single;
+  one.fit(allTexels(r.btf), single);
+  const auto eSingle = one.errors(allTexels(r.btf), single);
+  s.restarts = 3;
+  TexelFitter three(backend, r.btf, s);
+  std::vector<double> best;
+  three.fit(allTexels(r.btf), best);
+  const auto eBest = three.errors(allTexels(r.btf), best);
+  int improved = 0;
+  for (int t = 0; t < r.btf.texelCount(); ++t) {
+    EXPECT_LE(eBest[t], eSingle[t]) << "texel " << t;
+    improved += eBest[t] < eSingle[t];
+  }
+  std::printf("restarts improved %d of %d texels\n", improved, r.btf.texelCount());
+  const auto alphas = initialAlphas(L.Np, s.seed, 1);
+  EXPECT_EQ(alphas[0], 1.0);
+  EXPECT_EQ(alphas[1], 1.0);
+  EXPECT_EQ(alphas[2], 1.0);
+  EXPECT_EQ(alphas[3], 0.0);
+  EXPECT_EQ(alphas[4], 0.0);
+  EXPECT_EQ(alphas[5], 1.0);
+  EXPECT_NE(alphas[6], initialAlphas(L.Np, s.seed, 0)[6]);  // the extra pair differs per restart
 }
 
 TEST(TexelFitter, BlackTexelsStayFiniteAndZero) {

@@ -461,19 +461,22 @@ FitOutcome TexelFitter::fit(const std::vector<int>& texels, std::vector<double>&
       }
     }
     if (!last) break;
+    accumulate(*last);
+    // Every restart is finished (replacement, polish) before the best is kept,
+    // so restarts compare final results.
+    std::vector<double> trialE = last->errors();
+    replaceLobes(texels, trial, trialE, observer, start, total);
+    if (settings_.lmIterations > 0 && !total.cancelled)
+      polish(texels, trial, trialE, observer, start);
     last->report("done", int(texels.size()), int(texels.size()), true);
     for (int t : texels) {
-      if (last->error(t) < bestE[t]) {
-        bestE[t] = last->error(t);
+      if (trialE[t] < bestE[t]) {
+        bestE[t] = trialE[t];
         std::copy(trial.begin() + std::size_t(t) * n, trial.begin() + std::size_t(t + 1) * n,
                   params.begin() + std::size_t(t) * n);
       }
     }
-    accumulate(*last);
   }
-  replaceLobes(texels, params, bestE, observer, start, total);
-  if (settings_.lmIterations > 0 && !total.cancelled)
-    polish(texels, params, bestE, observer, start);
   total.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return total;
 }
