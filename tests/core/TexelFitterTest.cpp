@@ -95,8 +95,7 @@ struct Recovery {
 // polish. Without the last two the fits stall between 3e-3 and 0.4 percent.
 TEST(TexelFitter, RecoversKnownLobesFromTheInitialGuess) {
   Recovery r;
-  CpuGradientBackend backend(std::getenv("LOBE_TEST_DOUBLE") ? Precision::Double
-                                                             : Precision::Float);
+  CpuGradientBackend backend;
   FitSettings s = r.settings;
   s.growth = LobeGrowth::Incremental;
   s.maxRounds = 3;
@@ -104,9 +103,6 @@ TEST(TexelFitter, RecoversKnownLobesFromTheInitialGuess) {
   s.jointIterations = 150;
   s.replacementPasses = 3;
   s.lmIterations = 300;
-  if (const char* e = std::getenv("LOBE_TEST_REPLACE")) s.replacementPasses = std::atoi(e);
-  if (const char* e = std::getenv("LOBE_TEST_LM")) s.lmIterations = std::atoi(e);
-  if (const char* e = std::getenv("LOBE_TEST_JOINT")) s.jointIterations = std::atoi(e);
   TexelFitter fitter(backend, r.btf, s);
   std::vector<double> params;
   fitter.fit(allTexels(r.btf), params);

@@ -16,7 +16,6 @@ void FitSettings::validate() const {
   if (!(lambdaMin < lambdaMax)) fail("bandwidth bounds must satisfy min < max");
   if (maxRounds < 0 || blockIterations < 1)
     fail("rounds must be >= 0 and block iterations positive");
-  if (batchSize < 1) fail("batch size must be positive");
 }
 
 std::string toString(Parameterization p) {

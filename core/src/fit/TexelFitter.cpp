@@ -4,7 +4,6 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <memory>
 
@@ -123,16 +122,15 @@ class TexelFitter::Run {
     options.pgtol = 1e-12;
     options.maxIterations = maxIterations;
     options.maxEvaluations = 3 * maxIterations + 10;
-    std::vector<double> lower(range.size), upper(range.size);
+    std::vector<double> lower(range.size), upper(range.size);  // the same for every texel
+    f_.bounds(L_, range.offset, range.size, lower.data(), upper.data());
     tbb::parallel_for(std::size_t(0), texels.size(), [&](std::size_t i) {
       const int t = texels[i];
       Solver& s = solvers[i];
       s.x.assign(x(t), x(t) + L.size());
       s.g.assign(L.size(), 0.0);
       s.opt = std::make_unique<Lbfgsb>(range.size, options);
-      std::vector<double> lo(range.size), hi(range.size);
-      f_.bounds(L_, range.offset, range.size, lo.data(), hi.data());
-      s.opt->setBounds(lo.data(), hi.data());
+      s.opt->setBounds(lower.data(), upper.data());
       s.opt->start(s.x.data() + range.offset);
     });
 

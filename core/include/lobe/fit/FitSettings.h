@@ -57,7 +57,6 @@ struct FitSettings {
   // converged about twice as far in the same iterations with 20 than with 6, and
   // the solver's own cost stays negligible beside one evaluation of E.
   int lbfgsMemory = 20;
-  int batchSize = 2048;  // texels advanced in lockstep at once
   std::uint64_t seed = 1;
 
   ParameterLayout layout() const { return {lobes, variates}; }
