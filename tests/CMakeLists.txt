@@ -19,3 +19,12 @@ endfunction()
 lobe_add_test_folder(core)
 lobe_add_test_folder(io)
 lobe_add_test_folder(numerics)
+
+# libFuzzer smoke run (docs/FUZZING.md), only where clang++-14 is installed:
+# builds fuzz/ into the build tree and runs each target for 15 s.
+find_program(LOBE_CLANGXX_14 clang++-14)
+if(LOBE_CLANGXX_14)
+  add_test(NAME fuzz_smoke COMMAND ${CMAKE_SOURCE_DIR}/fuzz/run-smoke.sh ${CMAKE_BINARY_DIR}/fuzz 15)
+  set_tests_properties(fuzz_smoke PROPERTIES LABELS fuzz TIMEOUT 600
+                                             ENVIRONMENT LOBE_FUZZ_CXX=${LOBE_CLANGXX_14})
+endif()

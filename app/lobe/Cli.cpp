@@ -6,6 +6,7 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -16,14 +17,20 @@
 #include <numeric>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "lobe/baseline/PcaBaseline.h"
 #include "lobe/btf/Btf.h"
+#include "lobe/btf/TexelStore.h"
 #include "lobe/fit/CpuGradientBackend.h"
+#include "lobe/fit/HierarchicalFitter.h"
 #include "lobe/fit/TexelFitter.h"
 #include "lobe/io/FolderLayouts.h"
+#include "lobe/io/ImageFile.h"
+#include "lobe/io/Input.h"
 #include "lobe/io/NativeStore.h"
+#include "lobe/io/Ubo2014Writer.h"
 #include "lobe/metrics/Metrics.h"
 #include "lobe/project/Project.h"
 #include "lobe/synth/MaterialGenerator.h"
@@ -37,14 +44,17 @@ using nlohmann::json;
 
 const char* kUsage =
     "usage: lobe <command> [options]\n"
-    "  sample -o DIR [--layout ubo2003|utia|native] [--size N] [--material NAME] [--seed S]\n"
+    "  sample -o DIR [--layout ubo2003|utia|atrium|btf|native] [--size N] [--material NAME]\n"
+    "      [--seed S] [--image jpg|png|exr|hdr] [--components K]\n"
     "  info INPUT [--json]\n"
+    "  slice INPUT --light T,P --view T,P -o IMAGE(.exr|.png|.hdr)\n"
     "  fit INPUT -o PROJECT [--lobes J] [--variates Np] [--param optimized|fixed]\n"
     "      [--threads N] [--seed S] [--time-limit SEC] [--target-se PERCENT] [--report FILE]\n"
     "      [--mu exact|lbfgsb] [--growth all|incremental] [--rounds N] [--joint-iterations N]\n"
     "      [--lm-iterations N] [--replace-passes N] [--init greedy|paper]\n"
     "  eval PROJECT [--against INPUT] [--json] [--baseline pca]\n"
-    "INPUT: a native store (.lbtf), or @default (the embedded sample) / @MATERIAL[:SIZE]\n";
+    "INPUT: an image folder (UBO2003, UTIA, ATRIUM), a UBO2014 .btf, a native store (.lbtf),\n"
+    "       or @default (the embedded sample) / @MATERIAL[:SIZE]\n";
 
 // A tiny option parser: positional arguments and --flag [value].
 class Args {
@@ -102,43 +112,36 @@ class Args {
   std::vector<std::string> positional_;
 };
 
-// @default, or @NAME[:SIZE] for the generator's materials; else a native store.
+// Any INPUT of CLI.md as an in-memory Btf for fitting and evaluation: the
+// generator's output as it is, anything on disk through its texel-major store.
 Btf openInput(const std::string& input) {
-  if (!input.empty() && input[0] == '@') {
-    synth::MaterialSpec spec;
-    std::string name = input.substr(1);
-    const auto colon = name.find(':');
-    if (colon != std::string::npos) {
-      const std::string size = name.substr(colon + 1);
-      char* end = nullptr;
-      const long n = std::strtol(size.c_str(), &end, 10);
-      if (size.empty() || *end || n < 1 || n > 4096)
-        throw InputError(input + ": size must be an integer in 1..4096");
-      spec.width = spec.height = int(n);
-      name = name.substr(0, colon);
-    }
-    const auto names = synth::materialNames();
-    if (std::find(names.begin(), names.end(), name) == names.end()) {
-      std::string list;
-      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-      throw InputError(input + ": unknown material (known: " + list + ")");
-    }
-    spec.name = name;
-    Btf btf = synth::generate(spec);
+  const auto source = io::openInput(input);
+  if (source->format() == "generated") {
+    Btf btf(source->width(), source->height(), source->sampling());
+    source->readTexelRows(0, source->height(), btf.data().data());
     btf.name = input;
     return btf;
   }
-  std::error_code ec;
-  if (!std::filesystem::exists(input, ec)) throw InputError(input + ": no such file or directory");
-  if (std::filesystem::is_directory(input, ec))
-    throw InputError(input +
-                     ": image-folder inputs (UBO2003, UTIA, ATRIUM) are not readable yet; "
-                     "use a native store (.lbtf) or @default");
-  if (!io::looksLikeNative(input))
-    throw InputError(input + ": not a recognised BTF (expected a native LOBEBTF1 store)");
-  Btf btf = io::readNative(input);
+  Btf btf = io::inputStore(*source).load();
   btf.name = input;
   return btf;
+}
+
+// "THETA,PHI" in degrees.
+Direction parseDirection(const std::string& option, const std::string& value) {
+  const auto comma = value.find(',');
+  char* end = nullptr;
+  const std::string a = value.substr(0, comma);
+  const double theta = std::strtod(a.c_str(), &end);
+  bool ok = comma != std::string::npos && !a.empty() && !*end;
+  const std::string b = ok ? value.substr(comma + 1) : "";
+  const double phi = std::strtod(b.c_str(), &end);
+  ok = ok && !b.empty() && !*end && std::isfinite(theta) && std::isfinite(phi) && theta >= 0 &&
+       theta <= 90;
+  if (!ok)
+    throw InputError("option " + option + " expects THETA,PHI in degrees (theta 0..90), got '" +
+                     value + "'");
+  return Direction::fromDegrees(theta, phi);
 }
 
 // A progress bar on a terminal, plain lines every few seconds otherwise.
@@ -197,7 +200,8 @@ void writeJson(const std::string& path, const json& j) {
 }
 
 int cmdSample(int argc, char** argv) {
-  Args a(argc, argv, 2, {}, {"-o", "--layout", "--size", "--material", "--seed"});
+  Args a(argc, argv, 2, {},
+         {"-o", "--layout", "--size", "--material", "--seed", "--image", "--components"});
   if (!a.has("-o")) throw InputError("sample: -o DIR is required");
   synth::MaterialSpec spec;
   spec.name = a.get("--material", "default");
@@ -208,41 +212,63 @@ int cmdSample(int argc, char** argv) {
     throw InputError("sample: unknown material '" + spec.name + "'");
   const std::string layout = a.get("--layout", "native");
   const std::string out = a.get("-o");
+  const std::map<std::string, std::string> defaultImage = {
+      {"ubo2003", "jpg"}, {"utia", "png"}, {"atrium", "hdr"}};
+  if (layout != "native" && layout != "btf" && !defaultImage.count(layout))
+    throw InputError("sample: --layout must be ubo2003, utia, atrium, btf or native, got '" +
+                     layout + "'");
   const Btf btf = synth::generate(spec);
-  if (layout == "native") {
+  if (layout == "native" || layout == "btf") {
+    const std::string ext = layout == "native" ? ".lbtf" : ".btf";
     std::filesystem::path p(out);
-    if (p.extension() != ".lbtf") {
+    if (p.extension() != ext) {
       std::filesystem::create_directories(p);
-      p /= "btf.lbtf";
+      p /= "btf" + ext;
     }
-    io::writeNative(p.string(), btf);
+    if (layout == "native")
+      io::writeNative(p.string(), btf);
+    else
+      io::writeUbo2014Dfmf(p.string(), btf, int(a.integer("--components", 32, 1, 4096)));
     std::printf("%s\n", p.string().c_str());
-  } else if (layout == "ubo2003") {
-    io::writeFolder(out, btf, io::FolderLayout::Ubo2003, "png");
-  } else if (layout == "utia") {
-    io::writeFolder(out, btf, io::FolderLayout::Utia, "png");
-  } else {
-    throw InputError("sample: --layout must be ubo2003, utia or native, got '" + layout + "'");
+    return 0;
   }
+  const io::FolderLayout folder = layout == "ubo2003" ? io::FolderLayout::Ubo2003
+                                  : layout == "utia"  ? io::FolderLayout::Utia
+                                                      : io::FolderLayout::Atrium;
+  io::writeFolder(out, btf, folder, a.get("--image", defaultImage.at(layout)));
+  std::printf("%s\n", out.c_str());
   return 0;
 }
 
 int cmdInfo(int argc, char** argv) {
   Args a(argc, argv, 2, {"--json"}, {});
   const std::string input = a.onlyPositional("INPUT");
-  const Btf btf = openInput(input);
-  const auto [mn, mx] = std::minmax_element(btf.data().begin(), btf.data().end());
+  const auto source = io::openInput(input);
+  for (const std::string& w : source->warnings()) log::warning(w);
+  // The value range needs every value: it comes from the texel-major store,
+  // which a fit would build anyway (generated inputs are scanned in memory).
+  float mn = 0.0f, mx = 0.0f;
+  if (source->format() == "generated") {
+    std::vector<float> all(std::size_t(source->texelCount()) * std::size_t(source->pairCount()) *
+                           3);
+    source->readTexelRows(0, source->height(), all.data());
+    const auto [lo, hi] = std::minmax_element(all.begin(), all.end());
+    mn = *lo;
+    mx = *hi;
+  } else {
+    std::tie(mn, mx) = io::inputStore(*source).valueRange();
+  }
   json j;
-  j["format"] = input[0] == '@' ? "synthetic" : "native";
-  j["width"] = btf.width();
-  j["height"] = btf.height();
-  j["views"] = btf.sampling().viewCount();
-  j["lights"] = btf.sampling().lightCount();
-  j["pairs"] = btf.pairCount();
+  j["format"] = source->format();
+  j["width"] = source->width();
+  j["height"] = source->height();
+  j["views"] = source->sampling().viewCount();
+  j["lights"] = source->sampling().lightCount();
+  j["pairs"] = source->pairCount();
   j["channels"] = Btf::kChannels;
-  j["min"] = btf.data().empty() ? 0.0 : double(*mn);
-  j["max"] = btf.data().empty() ? 0.0 : double(*mx);
-  j["bytes"] = btf.rawBytesHalf();
+  j["min"] = double(mn);
+  j["max"] = double(mx);
+  j["bytes"] = std::size_t(source->texelCount()) * std::size_t(source->pairCount()) * 3 * 2;
   if (a.has("--json")) {
     std::printf("%s\n", j.dump(2).c_str());
   } else {
@@ -251,16 +277,102 @@ int cmdInfo(int argc, char** argv) {
   return 0;
 }
 
+int cmdSlice(int argc, char** argv) {
+  Args a(argc, argv, 2, {}, {"--light", "--view", "-o"});
+  const std::string input = a.onlyPositional("INPUT");
+  if (!a.has("--light") || !a.has("--view") || !a.has("-o"))
+    throw InputError("slice: --light T,P --view T,P -o IMAGE are required");
+  const Direction light = parseDirection("--light", a.get("--light"));
+  const Direction view = parseDirection("--view", a.get("--view"));
+  const auto source = io::openInput(input);
+  for (const std::string& w : source->warnings()) log::warning(w);
+  const Sampling& S = source->sampling();
+  const io::NearestPair near = io::nearestPair(S, light, view);
+  // Half a degree: the folder layouts name directions in whole degrees.
+  constexpr double kToleranceDeg = 0.5;
+  if (near.lightMissDeg > kToleranceDeg || near.viewMissDeg > kToleranceDeg) {
+    char buf[256];
+    const Direction& l = S.lights()[std::size_t(near.light)];
+    const Direction& v = S.views()[std::size_t(near.view)];
+    std::snprintf(buf, sizeof buf,
+                  ": the pair (light %s, view %s) is not measured; the nearest is light %g,%g "
+                  "view %g,%g",
+                  a.get("--light").c_str(), a.get("--view").c_str(), l.thetaDeg, l.phiDeg,
+                  v.thetaDeg, v.phiDeg);
+    throw InputError(input + buf);
+  }
+  std::vector<float> rgb(std::size_t(source->texelCount()) * 3);
+  source->readPair(near.k, rgb.data());
+  io::writeImage(a.get("-o"), source->width(), source->height(), rgb.data());
+  std::printf("%s\n", a.get("-o").c_str());
+  return 0;
+}
+
+// "MU,XI,LAMBDA,LX,ALPHA": the five betas of Eq. (15).
+SmoothnessWeights parseSmooth(const std::string& v) {
+  SmoothnessWeights w;
+  std::size_t pos = 0;
+  for (int i = 0; i < 5; ++i) {
+    const std::size_t comma = v.find(',', pos);
+    if ((i < 4) != (comma != std::string::npos))
+      throw InputError("--smooth expects five numbers MU,XI,LAMBDA,LX,ALPHA, got '" + v + "'");
+    const std::string item =
+        v.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    char* end = nullptr;
+    w.beta[std::size_t(i)] = std::strtod(item.c_str(), &end);
+    if (item.empty() || *end || !std::isfinite(w.beta[std::size_t(i)]) ||
+        w.beta[std::size_t(i)] < 0)
+      throw InputError("--smooth: '" + item + "' is not a non-negative number");
+    pos = comma + 1;
+  }
+  return w;
+}
+
+std::string hex64(std::uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+nlohmann::json levelsReport(const HierarchyState& st) {
+  json levels = json::array();
+  for (const LevelStats& l : st.stats)
+    levels.push_back({{"level", l.level},
+                      {"width", l.width},
+                      {"height", l.height},
+                      {"se_ratio_percent", l.seRatioPercent},
+                      {"seconds", l.seconds},
+                      {"passes", l.passes}});
+  return levels;
+}
+
 int cmdFit(int argc, char** argv) {
   Args a(argc, argv, 2, {"--resume", "--no-hierarchy"},
-         {"-o", "--lobes", "--variates", "--param", "--smooth", "--backend", "--threads", "--seed",
-          "--time-limit", "--target-se", "--report", "--mu", "--growth", "--rounds",
-          "--joint-iterations", "--lm-iterations", "--replace-passes", "--init"});
+         {"-o",
+          "--lobes",
+          "--variates",
+          "--param",
+          "--smooth",
+          "--backend",
+          "--threads",
+          "--seed",
+          "--time-limit",
+          "--target-se",
+          "--report",
+          "--mu",
+          "--growth",
+          "--rounds",
+          "--joint-iterations",
+          "--lm-iterations",
+          "--replace-passes",
+          "--init",
+          "--passes",
+          "--fine-iterations",
+          "--band-texels",
+          "--checkpoint-seconds"});
   const std::string input = a.onlyPositional("INPUT");
   if (!a.has("-o")) throw InputError("fit: -o PROJECT is required");
-  if (a.has("--smooth") || a.has("--resume"))
-    throw InputError(
-        "fit: --smooth and --resume belong to hierarchical fitting, not available yet");
+  const std::string output = a.get("-o");
   const std::string backendName = a.get("--backend", "cpu");
   if (backendName != "cpu")
     throw InputError("fit: --backend " + backendName + " is not available in this build (use cpu)");
@@ -285,6 +397,14 @@ int cmdFit(int argc, char** argv) {
   if (init != "greedy" && init != "paper") throw InputError("fit: --init must be greedy or paper");
   s.initialGuess = init == "paper" ? InitialGuessMethod::Paper : InitialGuessMethod::Greedy;
   s.validate();
+  HierarchySettings h;
+  h.enabled = !a.has("--no-hierarchy");
+  if (a.has("--smooth")) h.smoothness = parseSmooth(a.get("--smooth"));
+  h.maxPasses = int(a.integer("--passes", h.maxPasses, 1, 100));
+  h.fineEffort.jointIterations =
+      int(a.integer("--fine-iterations", h.fineEffort.jointIterations, 0, 100000));
+  h.bandTexels = std::size_t(a.integer("--band-texels", long(h.bandTexels), 1, 1L << 30));
+  h.validate();
   const int threads = int(a.integer("--threads", 0, 0, 1024));
   const double timeLimit = a.number("--time-limit", 0.0);
   const double targetSe = a.number("--target-se", 0.0);
@@ -293,63 +413,130 @@ int cmdFit(int argc, char** argv) {
   const int usedThreads =
       int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
 
-  const Btf btf = openInput(input);
+  const auto source = io::openInput(input);
+  for (const std::string& w : source->warnings()) log::warning(w);
+  TexelStore finest = io::inputStore(*source);
+  const std::uint64_t signature = source->signature();
+  const auto [lo, hi] = finest.valueRange();
+  const double inputMax = std::max(std::abs(double(lo)), std::abs(double(hi)));
+  Pyramid pyramid = Pyramid::build(std::move(finest));
   CpuGradientBackend backend;
-  TexelFitter fitter(backend, btf, s);
-  std::vector<int> texels(btf.texelCount());
-  std::iota(texels.begin(), texels.end(), 0);
+  HierarchicalFitter fitter(pyramid, s, h, backend, inputMax);
+
+  // A checkpoint only continues the same fit of the same data.
+  json settingsJson = {{"lobes", s.lobes},
+                       {"variates", s.variates},
+                       {"parameterization", toString(s.parameterization)},
+                       {"seed", s.seed},
+                       {"mu", mu},
+                       {"growth", growth},
+                       {"rounds", s.maxRounds},
+                       {"joint_iterations", s.jointIterations},
+                       {"lm_iterations", s.lmIterations},
+                       {"replace_passes", s.replacementPasses},
+                       {"init", init}};
+  const json identity = {{"input_signature", hex64(signature)},
+                         {"settings", settingsJson},
+                         {"hierarchy", h.toJson()},
+                         {"version", LOBE_VERSION}};
+  const std::string checkpointPath = output + ".checkpoint";
+  HierarchyState state;
+  if (a.has("--resume")) {
+    if (!std::filesystem::exists(checkpointPath))
+      throw InputError(checkpointPath + ": no checkpoint to resume from");
+    state = readCheckpoint(checkpointPath, identity);
+    std::fprintf(stderr, "lobe: resuming at level %d, pass %d, band %d (%.1f s fitted)\n",
+                 state.level + 1, state.pass + 1, state.band, state.seconds);
+  }
 
   json trace = json::array();
   Progress progress;
   bool hitTimeLimit = false, reachedTarget = false;
-  double lastSe = 100.0;
-  FitObserver observer;
-  observer.progress = [&](const FitStatus& st) {
-    trace.push_back({{"t", st.seconds}, {"se_ratio_percent", st.seRatioPercent}, {"level", 0}});
-    lastSe = st.seRatioPercent;
-    progress.update(st);
-    if (timeLimit > 0 && st.seconds >= timeLimit) hitTimeLimit = true;
-    // The target is judged at the final J only (intermediate J cannot meet it honestly).
-    const bool finalJ = s.growth == LobeGrowth::AllAtOnce ||
-                        st.stage.find("J=" + std::to_string(s.lobes) + ":") != std::string::npos;
-    if (targetSe > 0 && st.seRatioPercent <= targetSe && finalJ) reachedTarget = true;
+  double lastSe = 100.0, lastTrace = -1.0;
+  HierarchicalFitter::Control ctl;
+  ctl.progress = [&](const HierarchyEvent& e) {
+    if (e.seconds - lastTrace >= 0.5 || trace.empty()) {
+      trace.push_back({{"t", e.seconds},
+                       {"se_ratio_percent", e.seRatioPercent},
+                       {"E", e.E},
+                       {"level", e.level},
+                       {"pass", e.pass}});
+      lastTrace = e.seconds;
+    }
+    lastSe = e.seRatioPercent;
+    FitStatus fs;
+    fs.stage = e.stage;
+    fs.texelsDone = e.texelsDone;
+    fs.texelsTotal = e.texelsTotal;
+    fs.seconds = e.seconds;
+    fs.seRatioPercent = e.seRatioPercent;
+    progress.update(fs);
+    if (timeLimit > 0 && e.seconds >= timeLimit) hitTimeLimit = true;
+    // The target is judged on the finest level only.
+    if (targetSe > 0 && e.level + 1 == e.levelCount && e.pass > 0 && e.seRatioPercent <= targetSe)
+      reachedTarget = true;
   };
-  observer.cancelled = [&] { return hitTimeLimit || reachedTarget; };
-  std::vector<double> params;
-  const FitOutcome outcome = fitter.fit(texels, params, observer);
+  ctl.cancelled = [&] { return hitTimeLimit || reachedTarget; };
+  ctl.checkpoint = [&](const HierarchyState& st) { writeCheckpoint(checkpointPath, st, identity); };
+  ctl.checkpointSeconds = a.number("--checkpoint-seconds", 60.0);
+  state = fitter.run(ctl, std::move(state));
   progress.finish();
 
+  const bool finestReached = state.level + 1 == fitter.levelCount() && !state.params.empty() &&
+                             state.params.size() == std::size_t(fitter.levelCount());
+  if (!state.done) {
+    writeCheckpoint(checkpointPath, state, identity);
+    if (!finestReached) {
+      std::fprintf(stderr,
+                   "lobe: fit: stopped at level %d of %d (SE %.4f%%); no project written, "
+                   "continue with --resume (checkpoint %s)\n",
+                   state.level + 1, fitter.levelCount(), lastSe, checkpointPath.c_str());
+      return 1;
+    }
+  }
+
+  const TexelStore& top = fitter.store(fitter.levelCount() - 1);
   Project project;
   project.input = input;
   project.settings = s;
-  project.width = btf.width();
-  project.height = btf.height();
-  project.params = params;
-  json report = errorReport(btf, s, params);
-  report["fit_seconds"] = outcome.seconds;
+  project.hierarchy = h.toJson();
+  project.width = top.width();
+  project.height = top.height();
+  project.params = state.params.back();
+  for (std::size_t i = 0; i + 1 < state.params.size(); ++i)
+    project.levels.push_back(
+        {fitter.store(int(i)).width(), fitter.store(int(i)).height(), state.params[i]});
+  const ParameterLayout L = s.layout();
+  const metrics::ErrorSums sums =
+      levelErrorSums(top, s, quantiseToHalf(L, project.params), backend, inputMax, h.bandTexels);
+  const std::size_t bytesParams = metrics::parameterBytes(top.texelCount(), L.J, L.Np);
+  const std::size_t bytesRaw = top.dataBytes();
+  json report;
+  report["se_ratio_percent"] = metrics::seRatioPercent(sums);
+  report["psnr_db"] = metrics::psnrDb(sums);
+  report["bytes_params"] = bytesParams;
+  report["bytes_raw"] = bytesRaw;
+  report["compression_ratio"] = metrics::compressionRatio(bytesRaw, bytesParams);
+  report["fit_seconds"] = state.seconds;
   report["lobes"] = s.lobes;
   report["variates"] = s.variates;
   report["parameterization"] = toString(s.parameterization);
-  report["levels"] = json::array({{{"level", 0},
-                                   {"width", btf.width()},
-                                   {"height", btf.height()},
-                                   {"se_ratio_percent", report["se_ratio_percent"]},
-                                   {"seconds", outcome.seconds},
-                                   {"passes", 1}}});
+  report["hierarchy"] = h.enabled;
+  report["smooth"] = h.smoothness.beta;
+  report["levels"] = levelsReport(state);
   report["trace"] = trace;
   report["backend"] = backend.name();
   report["threads"] = usedThreads;
   report["seed"] = s.seed;
   report["version"] = LOBE_VERSION;
-  report["evaluations"] = outcome.evaluations;
-  report["abnormal_terminations"] = outcome.abnormal;
   report["stopped"] = hitTimeLimit ? "time-limit" : reachedTarget ? "target-se" : "converged";
   project.report = report;
-  saveProject(a.get("-o"), project);
+  saveProject(output, project);
+  if (state.done) std::filesystem::remove(checkpointPath);
   if (a.has("--report")) writeJson(a.get("--report"), report);
   std::printf("SE ratio %.4f%%  PSNR %.2f dB  compression %.1f:1  %.1f s\n",
               report["se_ratio_percent"].get<double>(), report["psnr_db"].get<double>(),
-              report["compression_ratio"].get<double>(), outcome.seconds);
+              report["compression_ratio"].get<double>(), state.seconds);
   if (hitTimeLimit) {
     std::fprintf(stderr, "lobe: fit: stopped at the time limit of %g s (SE %.4f%%)\n", timeLimit,
                  lastSe);
@@ -413,6 +600,7 @@ int run(int argc, char** argv) {
   try {
     if (cmd == "sample") return cmdSample(argc, argv);
     if (cmd == "info") return cmdInfo(argc, argv);
+    if (cmd == "slice") return cmdSlice(argc, argv);
     if (cmd == "fit") return cmdFit(argc, argv);
     if (cmd == "eval") return cmdEval(argc, argv);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {

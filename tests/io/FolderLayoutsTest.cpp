@@ -1,4 +1,4 @@
-// The UBO2003 and UTIA folder writers: file names, image sizes, pixel order
+// The UBO2003, UTIA and ATRIUM folder writers: file names, image sizes, pixel order
 // and values, read back through OpenImageIO.
 
 #include <OpenImageIO/imageio.h>
@@ -166,8 +166,34 @@ TEST_F(FolderLayouts, UtiaExrHoldsXyzThatConvertsBack) {
   }
 }
 
+TEST_F(FolderLayouts, AtriumHoldsLinearRgbeWithBonnNames) {
+  const Btf b = tinyBtf(1000.0f);  // HDR values pass unclipped
+  lobe::io::writeFolder(dir_.string(), b, FolderLayout::Atrium, ".HDR");
+  EXPECT_EQ(countFiles(dir_), 6u);
+  // The Bonn names and prefixes of Ubo2003.
+  const fs::path p = dir_ / "tv045_pv090" / "00003 tl030 pl045 tv045 pv090.hdr";
+  ASSERT_TRUE(fs::exists(p));
+  const Image img = readImage(p);
+  ASSERT_EQ(img.width, 5);
+  ASSERT_EQ(img.height, 3);
+  ASSERT_EQ(img.pixels.size(), std::size_t(b.texelCount()) * 3);
+  const int k = b.sampling().pairIndex(1, 1);
+  for (int t = 0; t < b.texelCount(); ++t) {
+    const float* source = b.abrdf(t) + std::size_t(k) * 3;
+    const float largest = std::max({source[0], source[1], source[2]});
+    for (int c = 0; c < 3; ++c)
+      // RGBE: 8 mantissa bits under the largest channel's exponent.
+      EXPECT_NEAR(img.pixels[std::size_t(t) * 3 + c], source[c], (0x1.0p-7f + 1e-6f) * largest)
+          << "texel " << t << " channel " << c;
+  }
+}
+
 TEST_F(FolderLayouts, RejectsBadExtensionsAndNameClashes) {
   const Btf b = tinyBtf(1.0f);
+  EXPECT_THROW(lobe::io::writeFolder(dir_.string(), b, FolderLayout::Atrium, "exr"),
+               lobe::InputError);
+  EXPECT_THROW(lobe::io::writeFolder(dir_.string(), b, FolderLayout::Ubo2003, "hdr"),
+               lobe::InputError);
   EXPECT_THROW(lobe::io::writeFolder(dir_.string(), b, FolderLayout::Utia, "jpg"),
                lobe::InputError);
   EXPECT_THROW(lobe::io::writeFolder(dir_.string(), b, FolderLayout::Ubo2003, "exr"),

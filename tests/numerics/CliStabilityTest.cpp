@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "lobe/project/Project.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -65,10 +67,10 @@ void fitAndCheck(const std::string& input, const std::string& project, const std
                           "bytes_raw", "fit_seconds", "lobes", "variates", "parameterization",
                           "levels", "trace", "backend", "threads", "seed", "version"})
     EXPECT_TRUE(rep.contains(key)) << key;
-  std::ifstream pin(project);
-  const auto proj = nlohmann::json::parse(pin);
-  for (const auto& v : proj.at("params"))
-    ASSERT_TRUE(v.is_number() && std::isfinite(v.get<double>()));
+  const lobe::Project proj = lobe::loadProject(project);
+  for (double v : proj.params) ASSERT_TRUE(std::isfinite(v));
+  for (const auto& level : proj.levels)
+    for (double v : level.params) ASSERT_TRUE(std::isfinite(v));
 }
 
 TEST_F(CliStability, AllBlackTexelsGiveNoNanOrInf) {

@@ -147,6 +147,11 @@ class TexelFitter::Run {
       if (range.projectMu) projectMu(items);
       f_.backend_.evaluate(L_, items, range.mask);
       outcome_.evaluations += int(items.size());
+      if (f_.prior_)
+        tbb::parallel_for(std::size_t(0), items.size(), [&](std::size_t p) {
+          const EvalItem& it = items[p];
+          *it.f += f_.prior_->evaluate(L_, it.texel, it.x, it.g, range.mask);
+        });
       std::vector<char> finished(pending.size(), 0);
       tbb::parallel_for(std::size_t(0), pending.size(), [&](std::size_t p) {
         Solver& s = solvers[pending[p]];
@@ -186,6 +191,8 @@ class TexelFitter::Run {
     f_.backend_.muSystems(L_, systems);
     outcome_.evaluations += int(items.size());
     tbb::parallel_for(std::size_t(0), items.size(), [&](std::size_t i) {
+      if (f_.prior_)
+        f_.prior_->addMuSystem(L_, items[i].texel, A.data() + i * J * J, B.data() + i * J * 3);
       const Eigen::MatrixXd mu = f_.boundedLeastSquares(rowMajor(A.data() + i * J * J, J, J),
                                                         rowMajor(B.data() + i * J * 3, J, 3));
       double* x = const_cast<double*>(items[i].x);
@@ -228,7 +235,16 @@ class TexelFitter::Run {
           A.data() + i * J * J, J, J);
       Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> Bm(
           B.data() + i * J * 3, J, 3);
-      Eigen::MatrixXd mu = f_.boundedLeastSquares(Am, Bm);
+      Eigen::MatrixXd mu;
+      if (f_.prior_) {
+        // mu minimises E_err + E_addl; the error recorded stays E_err (Am, Bm).
+        Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Ar = Am;
+        Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> Br = Bm;
+        f_.prior_->addMuSystem(L, t, Ar.data(), Br.data());
+        mu = f_.boundedLeastSquares(Ar, Br);
+      } else {
+        mu = f_.boundedLeastSquares(Am, Bm);
+      }
       double e = f_.norm2_[t];
       for (int c = 0; c < 3; ++c)
         e += mu.col(c).dot(Am * mu.col(c)) - 2.0 * mu.col(c).dot(Bm.col(c));
@@ -465,7 +481,7 @@ FitOutcome TexelFitter::fit(const std::vector<int>& texels, std::vector<double>&
     std::vector<double> trialE = last->errors();
     replaceLobes(texels, trial, trialE, observer, start, total);
     if (settings_.lmIterations > 0 && !total.cancelled)
-      polish(texels, trial, trialE, observer, start);
+      polish(texels, trial, trialE, observer, start, settings_.lmIterations);
     last->report("done", int(texels.size()), int(texels.size()), true);
     for (int t : texels) {
       if (trialE[t] < bestE[t]) {
@@ -481,7 +497,7 @@ FitOutcome TexelFitter::fit(const std::vector<int>& texels, std::vector<double>&
 
 void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& params,
                          std::vector<double>& errors, const FitObserver& observer,
-                         Clock::time_point start) {
+                         Clock::time_point start, int iterations) {
   const ParameterLayout& L = layout_;
   const bool optimizedAlpha = settings_.parameterization == Parameterization::Optimized;
   std::vector<int> free;
@@ -501,7 +517,7 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
         std::vector<double> trial(x, x + L.size());
         double damping = 1e-3;
         double E = gaussNewtonSystem(btf_, t, L, x, free, H, g);
-        for (int it = 0; it < settings_.lmIterations; ++it) {
+        for (int it = 0; it < iterations; ++it) {
           // Levenberg-Marquardt with Marquardt's diagonal scaling; the floor of 1e-12 of
           // the largest diagonal keeps gauge directions (the radial part of each centre,
           // the common scale of an alpha pair) solvable. Steps are projected into the
@@ -542,7 +558,7 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
               damping = std::max(damping / 3.0, 1e-9);
               const bool stalled = E - Et <= 1e-12 * E;
               E = gaussNewtonSystem(btf_, t, L, x, free, H, g);
-              if (stalled) it = settings_.lmIterations;
+              if (stalled) it = iterations;
             } else {
               damping *= 4.0;
             }
@@ -610,13 +626,71 @@ void TexelFitter::replaceLobes(const std::vector<int>& texels, std::vector<doubl
 
 FitOutcome TexelFitter::refine(const std::vector<int>& texels, std::vector<double>& params,
                                const FitObserver& observer) {
-  Run run(*this, layout_, texels, params, observer, Clock::now(), "");
+  return refine(texels, params, {settings_.maxRounds, settings_.jointIterations, 0}, observer);
+}
+
+FitOutcome TexelFitter::refine(const std::vector<int>& texels, std::vector<double>& params,
+                               Effort effort, const FitObserver& observer) {
+  const auto start = Clock::now();
+  Run run(*this, layout_, texels, params, observer, start, "");
   run.evaluateErrors(texels);
-  run.optimize(settings_.maxRounds, settings_.jointIterations);
-  run.report("done", int(texels.size()), int(texels.size()), true);
+  run.optimize(effort.rounds, effort.jointIterations);
   FitOutcome o = run.outcome();
+  std::vector<double> E = run.errors();
+  if (prior_) {
+    // The solves recorded E_err + E_addl; report E_err alone.
+    run.evaluateErrors(texels);
+    E = run.errors();
+  }
+  if (effort.lmIterations > 0 && !o.cancelled)
+    polish(texels, params, E, observer, start, effort.lmIterations);
   o.seconds = run.seconds();
+  lastErrors_ = std::move(E);
   return o;
+}
+
+int TexelFitter::chooseStart(const std::vector<int>& texels, std::vector<double>& params,
+                             const std::vector<std::vector<const double*>>& candidates) {
+  const ParameterLayout& L = layout_;
+  const int n = L.size(), J = L.J;
+  // One flat batch: the current point, then every candidate, per texel.
+  std::vector<std::size_t> begin(texels.size() + 1, 0);
+  for (std::size_t i = 0; i < texels.size(); ++i)
+    begin[i + 1] = begin[i] + 1 + candidates[i].size();
+  const std::size_t total = begin.back();
+  std::vector<double> x(total * std::size_t(n)), A(total * J * J), B(total * J * 3), f(total);
+  std::vector<MuSystemItem> systems(total);
+  std::vector<EvalItem> items(total);
+  for (std::size_t i = 0; i < texels.size(); ++i)
+    for (std::size_t c = begin[i]; c < begin[i + 1]; ++c) {
+      const double* src = c == begin[i] ? params.data() + std::size_t(texels[i]) * n
+                                        : candidates[i][c - begin[i] - 1];
+      std::copy(src, src + n, x.begin() + std::ptrdiff_t(c * n));
+      systems[c] = {texels[i], x.data() + c * n, A.data() + c * J * J, B.data() + c * J * 3};
+      items[c] = {texels[i], x.data() + c * n, &f[c], nullptr};
+    }
+  backend_.muSystems(L, systems);
+  tbb::parallel_for(std::size_t(0), total, [&](std::size_t c) {
+    const Eigen::MatrixXd mu = boundedLeastSquares(
+        Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+            A.data() + c * J * J, J, J),
+        Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(
+            B.data() + c * J * 3, J, 3));
+    for (int j = 0; j < J; ++j)
+      for (int ch = 0; ch < 3; ++ch) x[c * n + std::size_t(L.mu(j, ch))] = mu(j, ch);
+  });
+  backend_.evaluate(L, items, BlockMask{});
+  int taken = 0;
+  for (std::size_t i = 0; i < texels.size(); ++i) {
+    std::size_t best = begin[i];
+    for (std::size_t c = begin[i] + 1; c < begin[i + 1]; ++c)
+      if (f[c] < f[best]) best = c;
+    // The current point also gets its exact mu: never worse than before.
+    std::copy(x.begin() + std::ptrdiff_t(best * n), x.begin() + std::ptrdiff_t((best + 1) * n),
+              params.begin() + std::ptrdiff_t(std::size_t(texels[i]) * n));
+    taken += best != begin[i];
+  }
+  return taken;
 }
 
 std::vector<double> TexelFitter::errors(const std::vector<int>& texels,

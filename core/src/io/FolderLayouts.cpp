@@ -38,7 +38,7 @@ namespace fs = std::filesystem;
 // written as infinity.
 constexpr float kHalfMax = 65504.0f;
 
-enum class Encoding { Srgb8, XyzHalf };
+enum class Encoding { Srgb8, XyzHalf, LinearRgbe };
 
 struct Angles {
   int theta, phi;
@@ -79,13 +79,17 @@ std::string viewFolder(const Angles& v) {
   return format("tv%03d_pv%03d", v.theta, v.phi);
 }
 
+// Ubo2003 and Atrium share the Bonn names.
+bool bonnNames(FolderLayout layout) {
+  return layout != FolderLayout::Utia;
+}
+
 std::string imageName(FolderLayout layout, int index, const Angles& l, const Angles& v,
                       const std::string& ext) {
-  const std::string lightPart =
-      format(layout == FolderLayout::Ubo2003 ? "tl%03d pl%03d" : "tl%03d_pl%03d", l.theta, l.phi);
-  const std::string viewPart =
-      format(layout == FolderLayout::Ubo2003 ? "tv%03d pv%03d" : "tv%03d_pv%03d", v.theta, v.phi);
-  if (layout == FolderLayout::Ubo2003) {
+  const bool bonn = bonnNames(layout);
+  const std::string lightPart = format(bonn ? "tl%03d pl%03d" : "tl%03d_pl%03d", l.theta, l.phi);
+  const std::string viewPart = format(bonn ? "tv%03d pv%03d" : "tv%03d_pv%03d", v.theta, v.phi);
+  if (bonn) {
     char prefix[16];
     std::snprintf(prefix, sizeof prefix, "%05d", index);
     return std::string(prefix) + " " + lightPart + " " + viewPart + "." + ext;
@@ -99,13 +103,21 @@ std::string checkedExtension(const std::string& dir, FolderLayout layout, std::s
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return char(std::tolower(c)); });
   if (ext == "jpeg") ext = "jpg";
-  const bool ok = layout == FolderLayout::Ubo2003 ? (ext == "jpg" || ext == "png")
-                                                  : (ext == "png" || ext == "exr");
-  if (!ok)
-    throw InputError(dir + ": extension '" + ext + "' is not written for the " +
-                     (layout == FolderLayout::Ubo2003 ? "UBO2003 layout (use jpg or png)"
-                                                      : "UTIA layout (use png or exr)"));
-  return ext;
+  switch (layout) {
+    case FolderLayout::Ubo2003:
+      if (ext == "jpg" || ext == "png") return ext;
+      throw InputError(dir + ": extension '" + ext +
+                       "' is not written for the UBO2003 layout (use jpg or png)");
+    case FolderLayout::Utia:
+      if (ext == "png" || ext == "exr") return ext;
+      throw InputError(dir + ": extension '" + ext +
+                       "' is not written for the UTIA layout (use png or exr)");
+    case FolderLayout::Atrium:
+      if (ext == "hdr") return ext;
+      throw InputError(dir + ": extension '" + ext +
+                       "' is not written for the ATRIUM layout (use hdr)");
+  }
+  throw InputError(dir + ": unknown folder layout");
 }
 
 void writeImage(const std::string& path, const Btf& btf, int k, Encoding encoding, bool jpeg) {
@@ -125,6 +137,19 @@ void writeImage(const std::string& path, const Btf& btf, int k, Encoding encodin
     // JPEG quality 95 keeps the compression error near the 8-bit rounding.
     if (jpeg) spec.attribute("Compression", "jpeg:95");
     if (!out->open(path, spec) || !out->write_image(OIIO::TypeDesc::UINT8, pixels.data()) ||
+        !out->close())
+      throw WorkError(path + ": " + out->geterror());
+    return;
+  }
+
+  if (encoding == Encoding::LinearRgbe) {
+    std::vector<float> pixels(n * 3);
+    // RGBE has no sign bit: negative values (dark-frame subtraction or a
+    // filter can make them) are written as 0 rather than as garbage.
+    for (std::size_t t = 0; t < n; ++t)
+      for (int c = 0; c < 3; ++c) pixels[t * 3 + c] = std::max(btf.at(int(t), k, c), 0.0f);
+    OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::FLOAT);
+    if (!out->open(path, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) ||
         !out->close())
       throw WorkError(path + ": " + out->geterror());
     return;
@@ -157,7 +182,9 @@ void writeFolder(const std::string& dir, const Btf& btf, FolderLayout layout,
   const Sampling& s = btf.sampling();
   const std::vector<Angles> lights = roundedUnique(dir, s.lights(), "light");
   const std::vector<Angles> views = roundedUnique(dir, s.views(), "view");
-  const Encoding encoding = ext == "exr" ? Encoding::XyzHalf : Encoding::Srgb8;
+  const Encoding encoding = ext == "exr"   ? Encoding::XyzHalf
+                            : ext == "hdr" ? Encoding::LinearRgbe
+                                           : Encoding::Srgb8;
 
   for (const Angles& v : views) {
     std::error_code ec;

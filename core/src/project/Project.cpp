@@ -11,12 +11,14 @@
 
 #include "lobe/btf/Btf.h"
 #include "lobe/model/SrbfReference.h"
+#include "lobe/project/Container.h"
 #include "lobe/util/Error.h"
 
 namespace lobe {
 
 void saveProject(const std::string& path, const Project& p) {
-  nlohmann::json j;
+  Container c;
+  nlohmann::json& j = c.meta;
   j["format"] = "lobe-project";
   j["version"] = Project::kVersion;
   j["input"] = p.input;
@@ -26,23 +28,73 @@ void saveProject(const std::string& path, const Project& p) {
   j["variates"] = p.settings.variates;
   j["parameterization"] = toString(p.settings.parameterization);
   j["seed"] = p.settings.seed;
+  j["hierarchy"] = p.hierarchy;
   j["layout"] = "mu[J][3] xi[J][Np][3] lambda[J][Np] alpha[Np][2] per texel, texel-major";
-  j["params"] = p.params;
-  j["report"] = p.report;
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw WorkError(path + ": cannot write (" + std::strerror(errno) + ")");
-    out << j.dump();
-    out.flush();
-    if (!out) throw WorkError(path + ": write failed");
+  j["levels"] = nlohmann::json::array();
+  for (const ProjectLevel& l : p.levels) {
+    j["levels"].push_back({{"width", l.width}, {"height", l.height}});
+    c.blocks.emplace_back("level" + std::to_string(j["levels"].size() - 1), l.params);
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw WorkError(path + ": cannot replace (" + ec.message() + ")");
+  c.blocks.emplace_back("params", p.params);
+  j["report"] = p.report;
+  j["history"] = p.history;
+  writeContainer(path, c);
 }
 
+namespace {
+
+void readSettings(const nlohmann::json& j, Project& p) {
+  p.input = j.at("input").get<std::string>();
+  p.width = j.at("width").get<int>();
+  p.height = j.at("height").get<int>();
+  p.settings.lobes = j.at("lobes").get<int>();
+  p.settings.variates = j.at("variates").get<int>();
+  p.settings.parameterization = parseParameterization(j.at("parameterization").get<std::string>());
+  p.settings.seed = j.value("seed", std::uint64_t(1));
+  p.report = j.value("report", nlohmann::json::object());
+  p.hierarchy = j.value("hierarchy", nlohmann::json::object());
+  p.history = j.value("history", nlohmann::json::array());
+}
+
+void checkCount(const std::string& path, const char* what, std::size_t got, int w, int h,
+                const ParameterLayout& L) {
+  const std::size_t expected = std::size_t(w) * std::size_t(h) * std::size_t(L.size());
+  if (w <= 0 || h <= 0 || got != expected)
+    throw InputError(path + ": " + what + " holds " + std::to_string(got) +
+                     " parameters, expected " + std::to_string(expected));
+}
+
+}  // namespace
+
 Project loadProject(const std::string& path) {
+  Project p;
+  if (looksLikeContainer(path)) {
+    const Container c = readContainer(path);
+    const nlohmann::json& j = c.meta;
+    if (j.value("format", "") != "lobe-project")
+      throw InputError(path + ": not a lobe project (it is a " + j.value("format", "?") + ")");
+    try {
+      readSettings(j, p);
+      const auto& levels = j.value("levels", nlohmann::json::array());
+      for (std::size_t i = 0; i < levels.size(); ++i) {
+        ProjectLevel l;
+        l.width = levels[i].at("width").get<int>();
+        l.height = levels[i].at("height").get<int>();
+        const auto* b = c.block("level" + std::to_string(i));
+        if (!b) throw InputError(path + ": level " + std::to_string(i) + " is missing");
+        l.params = *b;
+        checkCount(path, "a level", l.params.size(), l.width, l.height, p.settings.layout());
+        p.levels.push_back(std::move(l));
+      }
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(path + ": malformed project (" + std::string(e.what()) + ")");
+    }
+    const auto* params = c.block("params");
+    if (!params) throw InputError(path + ": the parameters are missing");
+    p.params = *params;
+    checkCount(path, "the finest level", p.params.size(), p.width, p.height, p.settings.layout());
+    return p;
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open project");
   nlohmann::json j;
@@ -53,29 +105,16 @@ Project loadProject(const std::string& path) {
   }
   if (j.value("format", "") != "lobe-project")
     throw InputError(path + ": not a lobe project (missing format tag)");
-  if (j.value("version", 0) != Project::kVersion)
+  if (j.value("version", 0) != 1)
     throw InputError(path + ": unsupported project version " +
                      std::to_string(j.value("version", 0)));
-  Project p;
   try {
-    p.input = j.at("input").get<std::string>();
-    p.width = j.at("width").get<int>();
-    p.height = j.at("height").get<int>();
-    p.settings.lobes = j.at("lobes").get<int>();
-    p.settings.variates = j.at("variates").get<int>();
-    p.settings.parameterization =
-        parseParameterization(j.at("parameterization").get<std::string>());
-    p.settings.seed = j.value("seed", std::uint64_t(1));
+    readSettings(j, p);
     p.params = j.at("params").get<std::vector<double>>();
-    p.report = j.value("report", nlohmann::json::object());
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path + ": malformed project (" + std::string(e.what()) + ")");
   }
-  const std::size_t expected =
-      std::size_t(p.width) * p.height * std::size_t(p.settings.layout().size());
-  if (p.width <= 0 || p.height <= 0 || p.params.size() != expected)
-    throw InputError(path + ": parameter count " + std::to_string(p.params.size()) +
-                     " does not match " + std::to_string(expected));
+  checkCount(path, "the project", p.params.size(), p.width, p.height, p.settings.layout());
   return p;
 }
 

@@ -15,6 +15,7 @@
 
 #include "lobe/fit/FitSettings.h"
 #include "lobe/fit/GradientBackend.h"
+#include "lobe/fit/TexelPrior.h"
 
 namespace lobe {
 
@@ -48,6 +49,11 @@ class TexelFitter {
   const FitSettings& settings() const { return settings_; }
   const ParameterLayout& layout() const { return layout_; }
   double bMax() const { return bMax_; }
+  // Section 7.2 bounds for parameters [offset, offset + size).
+  void bounds(const ParameterLayout& L, int offset, int size, double* lower, double* upper) const;
+
+  // sum_k w_k ||rho_t(k)||^2 per texel: E_err of the zero model.
+  const std::vector<double>& norm2() const { return norm2_; }
 
   // Fits `texels` from the section 6.1 initial guess (with restarts if Np > 3).
   // params holds texelCount() x layout().size() numbers, one row per texel.
@@ -57,6 +63,35 @@ class TexelFitter {
   // Optimises `texels` from the parameters already in `params`.
   FitOutcome refine(const std::vector<int>& texels, std::vector<double>& params,
                     const FitObserver& observer = {});
+
+  // The same with explicit effort: `rounds` of block alternation, then
+  // `jointIterations` of the joint solve, then `lmIterations` of the polish
+  // (which sees E_err only). The hierarchy's finer levels start close to the
+  // optimum and need far less than a fit from the initial guess.
+  struct Effort {
+    int rounds = 0, jointIterations = 40, lmIterations = 0;
+  };
+  FitOutcome refine(const std::vector<int>& texels, std::vector<double>& params, Effort effort,
+                    const FitObserver& observer = {});
+
+  // For each texels[i], tries candidates[i] (full parameter vectors, e.g. the
+  // parameters of neighbours or parents) against the texel's current
+  // parameters: each with mu solved exactly for this texel's data, and keeps
+  // the lowest E_err. Returns how many texels took a candidate.
+  int chooseStart(const std::vector<int>& texels, std::vector<double>& params,
+                  const std::vector<std::vector<const double*>>& candidates);
+
+  // E = E_err + E_addl (Eq. 9): the prior is added to every solve from now on
+  // (nullptr removes it). Errors reported by the fitter remain E_err alone.
+  void setPrior(const TexelPrior* prior) { prior_ = prior; }
+
+  // E_err of every texel after the last refine (indexed by texel; entries of
+  // texels it did not touch are unspecified).
+  const std::vector<double>& lastErrors() const { return lastErrors_; }
+
+  // b_max of section 7.2 is the largest |input value| of the whole BTF; a fit
+  // of a part of it (a band of texels) is given the whole's value.
+  void setBMax(double inputMax) { bMax_ = settings_.muBoundScale * inputMax; }
 
   // E_err (Eq. 10) of each listed texel at params, in one backend pass.
   std::vector<double> errors(const std::vector<int>& texels, const std::vector<double>& params);
@@ -79,10 +114,8 @@ class TexelFitter {
   // Gauss-Newton system is assembled on the CPU from the texel's data).
   void polish(const std::vector<int>& texels, std::vector<double>& params,
               std::vector<double>& errors, const FitObserver& observer,
-              std::chrono::steady_clock::time_point start);
+              std::chrono::steady_clock::time_point start, int iterations);
 
-  // Section 7.2 bounds for parameters [offset, offset + size).
-  void bounds(const ParameterLayout& L, int offset, int size, double* lower, double* upper) const;
   // argmin over |mu| <= b_max of sum_c mu_c^T A mu_c - 2 B_c . mu_c (the mu block).
   Eigen::MatrixXd boundedLeastSquares(const Eigen::Ref<const Eigen::MatrixXd>& A,
                                       const Eigen::Ref<const Eigen::MatrixXd>& B) const;
@@ -92,6 +125,8 @@ class TexelFitter {
   FitSettings settings_;
   ParameterLayout layout_;
   double bMax_ = 0.0;
+  const TexelPrior* prior_ = nullptr;
+  std::vector<double> lastErrors_;
   std::vector<double> norm2_;  // sum_k w_k ||rho_t(k)||^2 per texel
 };
 

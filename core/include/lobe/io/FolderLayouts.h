@@ -12,6 +12,12 @@
 //   Utia:    DIR/tvTTT_pvPPP/tlTTT_plPPP_tvTTT_pvPPP.{png|exr}
 //            png: 8-bit sRGB; exr: half-float CIE XYZ (D65 white), channels
 //            named X, Y, Z, values unclipped.
+//   Atrium:  DIR/tvTTT_pvPPP/NNNNN tlTTT plPPP tvTTT pvPPP.hdr
+//            the Bonn names and prefix of Ubo2003, as Radiance RGBE images of
+//            linear RGB (FORMATS.md: "ATRIUM ships the same layout as
+//            Radiance .hdr files"). RGBE keeps about 8 bits of mantissa per
+//            pixel, shared by the three channels, and cannot hold negative
+//            values, which are written as 0.
 //
 // Angles are rounded to whole degrees, three digits, zero padded; phi is
 // wrapped into [0, 360). Exposure: values are written as they are, so 1.0
@@ -25,13 +31,13 @@
 
 namespace lobe::io {
 
-enum class FolderLayout { Ubo2003, Utia };
+enum class FolderLayout { Ubo2003, Utia, Atrium };
 
 // `extension` without or with a dot, any case: "jpg"/"png" for Ubo2003,
-// "png"/"exr" for Utia. Creates `dir` and the view folders as needed and
-// overwrites existing images. Throws lobe::InputError for a bad extension
-// or when two directions round to the same name, lobe::WorkError when an
-// image cannot be written.
+// "png"/"exr" for Utia, "hdr" for Atrium. Creates `dir` and the view
+// folders as needed and overwrites existing images. Throws lobe::InputError
+// for a bad extension or when two directions round to the same name,
+// lobe::WorkError when an image cannot be written.
 void writeFolder(const std::string& dir, const lobe::Btf& btf, FolderLayout layout,
                  const std::string& extension);
 

@@ -13,13 +13,24 @@ namespace lobe {
 
 class Btf;
 
+// One fitted pyramid level (section 5): coarsest first in Project::levels.
+struct ProjectLevel {
+  int width = 0, height = 0;
+  std::vector<double> params;  // texel-major, layout().size() per texel
+};
+
 struct Project {
-  static constexpr int kVersion = 1;
+  // 2: the binary container (project/Container.h) with every level; version 1
+  // (one JSON document, one level) is still read.
+  static constexpr int kVersion = 2;
   std::string input;  // as given to `lobe fit` (a path, or @default / @MATERIAL[:SIZE])
   FitSettings settings;
-  int width = 0, height = 0;
-  std::vector<double> params;  // texel-major, settings.layout().size() per texel
-  nlohmann::json report;       // the report of the fit that produced it
+  nlohmann::json hierarchy = nlohmann::json::object();  // the hierarchy settings used
+  int width = 0, height = 0;                            // the finest level
+  std::vector<double> params;        // the finest level: texel-major, layout().size() per texel
+  std::vector<ProjectLevel> levels;  // coarser levels, coarsest first (empty: single level)
+  nlohmann::json report;             // the report of the fit that produced it
+  nlohmann::json history = nlohmann::json::array();  // edits (the GUI's undo history)
 };
 
 void saveProject(const std::string& path, const Project& project);  // throws WorkError

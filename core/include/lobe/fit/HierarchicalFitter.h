@@ -1,0 +1,147 @@
+#pragma once
+// Hierarchical fitting, section 5 (Table 1, "HierarchyOptimize"):
+//
+//   level 0 (the coarsest, 1x1): initial guess and Optimize, with restarts if Np > 3;
+//   for each finer level i:
+//     upsampling by joint least squares (Eq. 13-14) from level i-1;
+//     passes of Optimize with E = E_err + E_addl (Eq. 9, 15-20) against the
+//     current neighbours, until the level's E_err stops falling or the
+//     maximum pass count is reached.
+//
+// Parallel and deterministic: a level is processed in bands of texel rows
+// (bounded memory: only a band's data is in RAM), and within a band in
+// (r+1)^2 colour classes, (x mod (r+1), y mod (r+1)). Texels of one class are
+// never within each other's neighbour window, so a class is optimised in
+// lockstep with its neighbours held fixed, and the result does not depend on
+// the thread count. The order (bands top to bottom, classes in order) is fixed.
+//
+// `--no-hierarchy` is the paper's brute-force baseline: every texel of the
+// finest level from its own initial guess.
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "lobe/btf/TexelStore.h"
+#include "lobe/fit/FitSettings.h"
+#include "lobe/fit/GradientBackend.h"
+#include "lobe/fit/Smoothness.h"
+#include "lobe/fit/TexelFitter.h"
+#include "lobe/metrics/Metrics.h"
+
+namespace lobe {
+
+struct HierarchySettings {
+  bool enabled = true;  // false: --no-hierarchy
+  SmoothnessWeights smoothness;
+  int neighbourRadius = 1;   // N'_i(t): the (2r+1)^2 window at level i
+  int upsamplingRadius = 1;  // N_{i-1}(t): the (2r+1)^2 parent window of Eq. (13)
+  int maxPasses = 2;
+  double passTolerance = 2e-3;  // another pass only if the level's E_err fell by more
+  // Effort per pass on levels of more than fullEffortTexels texels; smaller
+  // (coarse) levels are cheap and get the fit's full refine effort.
+  TexelFitter::Effort fineEffort{0, 40, 0};
+  int fullEffortTexels = 16;
+  // Before each solve, try the neighbours' (and in pass 1 the parents')
+  // parameters as starts (TexelFitter::chooseStart).
+  bool candidates = true;
+  std::size_t bandTexels = 8192;  // texels whose data is in memory at once
+
+  nlohmann::json toJson() const;
+  static HierarchySettings fromJson(const nlohmann::json& j);  // throws InputError
+  void validate() const;                                       // throws InputError
+};
+
+struct HierarchyEvent {
+  std::string stage;  // "level 3/9 pass 1: joint", ...
+  int level = 0, levelCount = 0, pass = 0;
+  int texelsDone = 0, texelsTotal = 0;  // at this level
+  double seconds = 0.0;                 // fitting time, including before a resume
+  double E = 0.0;                       // sum of E_err over the level's texels
+  double seRatioPercent = 0.0;          // of the level
+};
+
+struct LevelStats {
+  int level = 0, width = 0, height = 0, passes = 0;
+  double seconds = 0.0, seRatioPercent = 0.0;
+};
+
+// Everything needed to continue a fit exactly where it stopped (checkpoints).
+struct HierarchyState {
+  int level = 0;           // the level being fitted
+  bool upsampled = false;  // level's initial parameters are in params.back()
+  int pass = 0;            // passes completed at `level`
+  int band = 0;            // bands completed in the pass in progress
+  double seconds = 0.0;    // fitting time spent so far
+  double passStartE = 0.0;
+  std::vector<std::vector<double>> params;  // levels 0 .. level
+  std::vector<std::vector<double>> errors;  // E_err per texel, levels 0 .. level
+  std::vector<std::uint8_t> valid;          // optimised at `level` (N'_i)
+  std::vector<LevelStats> stats;            // finished levels
+  bool done = false;
+};
+
+class HierarchicalFitter {
+ public:
+  struct Control {
+    std::function<void(const HierarchyEvent&)> progress;  // several times a second
+    std::function<bool()> cancelled;                      // stop (time limit, target, user)
+    std::function<bool()> paused;                         // wait while true
+    // Called with a consistent state after every pass and at band ends once
+    // `checkpointSeconds` have passed since the last call.
+    std::function<void(const HierarchyState&)> checkpoint;
+    double checkpointSeconds = 60.0;
+  };
+
+  // The pyramid's levels must outlive the fitter; inputMax = max |value| of
+  // the finest level (b_max of section 7.2).
+  HierarchicalFitter(const Pyramid& pyramid, FitSettings fit, HierarchySettings hierarchy,
+                     GradientBackend& backend, double inputMax);
+
+  // Runs from `state` (default: the start) to the end or until cancelled;
+  // returns the state reached (done = true when finished).
+  HierarchyState run(const Control& control, HierarchyState state = {});
+
+  // Levels fitted: 1 with --no-hierarchy (the finest only), else the pyramid's.
+  int levelCount() const;
+  const TexelStore& store(int level) const;
+
+ private:
+  // Each returns false when cancelled before finishing (s is left consistent).
+  bool fitCoarsest(HierarchyState& s, const Control& c);
+  void fitBruteForce(HierarchyState& s, const Control& c);
+  bool upsample(HierarchyState& s, const Control& c);
+  bool pass(HierarchyState& s, const Control& c);
+  bool stopRequested(const Control& c);
+  // sum_k w_k ||rho_t(k)||^2 over the level (the SE ratio's denominator).
+  double levelNorm2(int level);
+  double now() const;
+
+  const Pyramid& pyramid_;
+  FitSettings fit_;
+  HierarchySettings h_;
+  GradientBackend& backend_;
+  double inputMax_;
+  double startSeconds_ = 0.0;  // state.seconds at the start of run()
+  std::chrono::steady_clock::time_point clockStart_;
+  double lastCheckpoint_ = 0.0;
+  std::vector<double> norm2_;  // levelNorm2 per level, -1 until computed
+};
+
+// E_err of `params` against every texel of `store`, band by band through the
+// backend (the reference is the stored data; the weights are the sampling's).
+metrics::ErrorSums levelErrorSums(const TexelStore& store, const FitSettings& settings,
+                                  const std::vector<double>& params, GradientBackend& backend,
+                                  double inputMax, std::size_t bandTexels = 8192,
+                                  std::vector<double>* perTexel = nullptr);
+
+// Checkpoint files (project/Container.h): the state, the fit's settings and
+// the input's signature, which readCheckpoint checks.
+void writeCheckpoint(const std::string& path, const HierarchyState& state,
+                     const nlohmann::json& identity);
+HierarchyState readCheckpoint(const std::string& path, const nlohmann::json& identity);
+
+}  // namespace lobe

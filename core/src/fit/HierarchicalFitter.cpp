@@ -1,0 +1,612 @@
+#include "lobe/fit/HierarchicalFitter.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <thread>
+
+#include "lobe/btf/Btf.h"
+#include "lobe/fit/Upsampling.h"
+#include "lobe/project/Container.h"
+#include "lobe/util/Error.h"
+#include "lobe/util/Log.h"
+
+namespace lobe {
+
+using Clock = std::chrono::steady_clock;
+
+// ---- Settings ----
+
+nlohmann::json HierarchySettings::toJson() const {
+  return {{"enabled", enabled},
+          {"smooth", smoothness.beta},
+          {"neighbour_radius", neighbourRadius},
+          {"upsampling_radius", upsamplingRadius},
+          {"max_passes", maxPasses},
+          {"pass_tolerance", passTolerance},
+          {"fine_rounds", fineEffort.rounds},
+          {"fine_joint_iterations", fineEffort.jointIterations},
+          {"fine_lm_iterations", fineEffort.lmIterations},
+          {"full_effort_texels", fullEffortTexels},
+          {"band_texels", bandTexels}};
+}
+
+HierarchySettings HierarchySettings::fromJson(const nlohmann::json& j) {
+  HierarchySettings h;
+  try {
+    h.enabled = j.value("enabled", h.enabled);
+    if (j.contains("smooth")) h.smoothness.beta = j.at("smooth").get<std::array<double, 5>>();
+    h.neighbourRadius = j.value("neighbour_radius", h.neighbourRadius);
+    h.upsamplingRadius = j.value("upsampling_radius", h.upsamplingRadius);
+    h.maxPasses = j.value("max_passes", h.maxPasses);
+    h.passTolerance = j.value("pass_tolerance", h.passTolerance);
+    h.fineEffort.rounds = j.value("fine_rounds", h.fineEffort.rounds);
+    h.fineEffort.jointIterations = j.value("fine_joint_iterations", h.fineEffort.jointIterations);
+    h.fineEffort.lmIterations = j.value("fine_lm_iterations", h.fineEffort.lmIterations);
+    h.fullEffortTexels = j.value("full_effort_texels", h.fullEffortTexels);
+    h.bandTexels = j.value("band_texels", h.bandTexels);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("hierarchy settings: ") + e.what());
+  }
+  h.validate();
+  return h;
+}
+
+void HierarchySettings::validate() const {
+  for (double b : smoothness.beta)
+    if (!std::isfinite(b) || b < 0) throw InputError("--smooth: every beta must be >= 0");
+  if (neighbourRadius < 1 || neighbourRadius > 4)
+    throw InputError("the neighbour radius must be in 1..4");
+  if (upsamplingRadius < 0 || upsamplingRadius > 4)
+    throw InputError("the upsampling radius must be in 0..4");
+  if (maxPasses < 1 || maxPasses > 100) throw InputError("--passes must be in 1..100");
+  if (bandTexels < 1) throw InputError("the band size must be at least one texel");
+}
+
+// ---- The fitter ----
+
+namespace {
+
+// Rows per band: whole rows, at least one, about bandTexels texels.
+int bandRows(const TexelStore& s, std::size_t bandTexels) {
+  return int(
+      std::clamp<std::size_t>(bandTexels / std::size_t(s.width()), 1, std::size_t(s.height())));
+}
+
+double sum(const std::vector<double>& v) {
+  double e = 0.0;
+  for (double x : v) e += x;  // serial: the same total for any thread count
+  return e;
+}
+
+}  // namespace
+
+HierarchicalFitter::HierarchicalFitter(const Pyramid& pyramid, FitSettings fit,
+                                       HierarchySettings hierarchy, GradientBackend& backend,
+                                       double inputMax)
+    : pyramid_(pyramid), fit_(fit), h_(hierarchy), backend_(backend), inputMax_(inputMax) {
+  fit_.validate();
+  h_.validate();
+}
+
+int HierarchicalFitter::levelCount() const {
+  return h_.enabled ? pyramid_.levelCount() : 1;
+}
+
+const TexelStore& HierarchicalFitter::store(int level) const {
+  return h_.enabled ? pyramid_.level(level) : pyramid_.finest();
+}
+
+double HierarchicalFitter::now() const {
+  return startSeconds_ + std::chrono::duration<double>(Clock::now() - clockStart_).count();
+}
+
+double HierarchicalFitter::levelNorm2(int level) {
+  if (norm2_.empty()) norm2_.assign(std::size_t(levelCount()), -1.0);
+  double& n2 = norm2_[std::size_t(level)];
+  if (n2 >= 0.0) return n2;
+  const TexelStore& st = store(level);
+  std::vector<double> perRow(std::size_t(st.height()), 0.0);
+  tbb::parallel_for(0, st.height(), [&](int y) {
+    double acc = 0.0;
+    for (int x = 0; x < st.width(); ++x) {
+      const Imath::half* r = st.abrdf(y * st.width() + x);
+      for (int k = 0; k < st.pairCount(); ++k)
+        for (int c = 0; c < 3; ++c) {
+          const double v = float(r[3 * k + c]);
+          acc += double(st.sampling().weight(k)) * v * v;
+        }
+    }
+    perRow[std::size_t(y)] = acc;
+  });
+  n2 = sum(perRow);
+  return n2;
+}
+
+bool HierarchicalFitter::stopRequested(const Control& c) {
+  while (c.paused && c.paused() && !(c.cancelled && c.cancelled()))
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  return c.cancelled && c.cancelled();
+}
+
+HierarchyState HierarchicalFitter::run(const Control& control, HierarchyState s) {
+  startSeconds_ = s.seconds;
+  clockStart_ = Clock::now();
+  lastCheckpoint_ = now();
+  auto checkpoint = [&] {
+    s.seconds = now();
+    lastCheckpoint_ = s.seconds;
+    if (control.checkpoint) control.checkpoint(s);
+  };
+  if (!h_.enabled) {
+    if (!s.done) fitBruteForce(s, control);
+    s.seconds = now();
+    return s;
+  }
+  while (!s.done && !stopRequested(control)) {
+    if (s.level == 0) {
+      if (!fitCoarsest(s, control)) break;
+    } else {
+      if (!s.upsampled) {
+        if (!upsample(s, control)) break;
+        checkpoint();
+      }
+      if (s.pass < h_.maxPasses) {
+        if (!pass(s, control)) break;
+        const double E = sum(s.errors.back());
+        const bool converged = s.passStartE - E <= h_.passTolerance * s.passStartE;
+        s.passStartE = E;
+        if (!converged && s.pass < h_.maxPasses) {
+          checkpoint();
+          continue;
+        }
+      }
+    }
+    // The level is finished.
+    const TexelStore& st = store(s.level);
+    const double n2 = levelNorm2(s.level);
+    LevelStats ls;
+    ls.level = s.level;
+    ls.width = st.width();
+    ls.height = st.height();
+    ls.passes = s.pass;
+    ls.seRatioPercent = n2 > 0 ? 100.0 * sum(s.errors.back()) / n2 : 0.0;
+    const double levelStart =
+        s.stats.empty()
+            ? 0.0
+            : std::accumulate(s.stats.begin(), s.stats.end(), 0.0,
+                              [](double a, const LevelStats& l) { return a + l.seconds; });
+    ls.seconds = now() - levelStart;
+    s.stats.push_back(ls);
+    if (s.level + 1 >= levelCount()) {
+      s.done = true;
+    } else {
+      ++s.level;
+      s.pass = 0;
+      s.band = 0;
+      s.upsampled = false;
+    }
+    checkpoint();
+  }
+  s.seconds = now();
+  return s;
+}
+
+// Level 0: the section 6.1 initial guess and Optimize, with restarts if Np > 3.
+bool HierarchicalFitter::fitCoarsest(HierarchyState& s, const Control& c) {
+  const TexelStore& st = store(0);
+  const Btf btf = st.load();
+  TexelFitter fitter(backend_, btf, fit_);
+  fitter.setBMax(inputMax_);
+  std::vector<int> texels(std::size_t(btf.texelCount()));
+  std::iota(texels.begin(), texels.end(), 0);
+  std::vector<double> params;
+  FitObserver o;
+  const double total = sum(fitter.norm2());
+  o.progress = [&](const FitStatus& f) {
+    if (!c.progress) return;
+    HierarchyEvent e;
+    e.stage = "level 1/" + std::to_string(levelCount()) + ": " + f.stage;
+    e.level = 0;
+    e.levelCount = levelCount();
+    e.texelsDone = f.texelsDone;
+    e.texelsTotal = f.texelsTotal;
+    e.seconds = now();
+    e.seRatioPercent = f.seRatioPercent;
+    e.E = f.seRatioPercent / 100.0 * total;
+    c.progress(e);
+  };
+  o.cancelled = [&] { return c.cancelled && c.cancelled(); };
+  const FitOutcome out = fitter.fit(texels, params, o);
+  if (out.cancelled) return false;
+  s.params = {params};
+  s.errors = {fitter.errors(texels, params)};
+  s.pass = 1;
+  s.upsampled = true;
+  s.passStartE = sum(s.errors[0]);
+  return true;
+}
+
+// Eq. (13)-(14) for every texel of s.level, band by band.
+bool HierarchicalFitter::upsample(HierarchyState& s, const Control& c) {
+  const int i = s.level;
+  const TexelStore& child = store(i);
+  const TexelStore& parent = store(i - 1);
+  const ParameterLayout L = fit_.layout();
+  const int n = L.size();
+  const int W = child.width(), H = child.height(), pw = parent.width(), ph = parent.height();
+  const int r = h_.upsamplingRadius;
+  std::vector<double> lower(n), upper(n);
+  std::vector<double> params(std::size_t(child.texelCount()) * n);
+  std::vector<double> errors(std::size_t(child.texelCount()));
+  const std::vector<double>& parentParams = s.params[std::size_t(i - 1)];
+  const int rows = bandRows(child, h_.bandTexels);
+  double doneE = 0.0, doneNorm2 = 0.0;  // over the bands upsampled so far
+  for (int y0 = 0; y0 < H && !stopRequested(c); y0 += rows) {
+    const int y1 = std::min(H, y0 + rows);
+    const Btf band = child.load(0, y0, W, y1 - y0);
+    const int py0 = std::max(0, y0 / 2 - r), py1 = std::min(ph, (y1 - 1) / 2 + r + 1);
+    const Btf parents = parent.load(0, py0, pw, py1 - py0);
+    TexelFitter fitter(backend_, band, fit_);
+    fitter.setBMax(inputMax_);
+    if (y0 == 0) fitter.bounds(L, 0, n, lower.data(), upper.data());
+    tbb::parallel_for(0, band.texelCount(), [&](int t) {
+      const int x = t % W, y = y0 + t / W;
+      const std::vector<int> window = parentWindow(x, y, pw, ph, r);
+      std::vector<const float*> data;
+      std::vector<const double*> p;
+      int centre = 0;
+      for (std::size_t q = 0; q < window.size(); ++q) {
+        const int px = window[q] % pw, py = window[q] / pw;
+        if (px == x / 2 && py == y / 2) centre = int(q);
+        data.push_back(parents.abrdf((py - py0) * pw + px));
+        p.push_back(parentParams.data() + std::size_t(window[q]) * n);
+      }
+      const std::vector<double> w =
+          upsamplingWeights(band.abrdf(t), data, band.sampling().weights(), centre);
+      blendParameters(L, p, w, lower.data(), upper.data(),
+                      params.data() + (std::size_t(y0) * W + std::size_t(t)) * n);
+    });
+    // The upsampled parameters' error, so the trace continues from where the
+    // parents left off rather than from the zero model.
+    std::vector<int> texels(std::size_t(band.texelCount()));
+    std::iota(texels.begin(), texels.end(), 0);
+    std::vector<double> local(params.begin() + std::ptrdiff_t(y0) * W * n,
+                              params.begin() + std::ptrdiff_t(y1) * W * n);
+    const std::vector<double> e = fitter.errors(texels, local);
+    std::copy(e.begin(), e.end(), errors.begin() + std::ptrdiff_t(y0) * W);
+    doneE += std::accumulate(e.begin(), e.end(), 0.0);
+    doneNorm2 += std::accumulate(fitter.norm2().begin(), fitter.norm2().end(), 0.0);
+    if (c.progress) {
+      HierarchyEvent ev;
+      ev.stage =
+          "level " + std::to_string(i + 1) + "/" + std::to_string(levelCount()) + ": upsample";
+      ev.level = i;
+      ev.levelCount = levelCount();
+      ev.texelsDone = y1 * W;
+      ev.texelsTotal = W * H;
+      ev.seconds = now();
+      ev.E = doneE;
+      ev.seRatioPercent = doneNorm2 > 0 ? 100.0 * doneE / doneNorm2 : 0.0;
+      c.progress(ev);
+    }
+  }
+  if (stopRequested(c)) return false;
+  s.params.push_back(std::move(params));
+  s.errors.push_back(std::move(errors));
+  s.valid.assign(std::size_t(child.texelCount()), 0);
+  s.upsampled = true;
+  s.pass = 0;
+  s.band = 0;
+  s.passStartE = sum(s.errors.back());
+  return true;
+}
+
+// One pass of Optimize with smoothness over the level, from band s.band on.
+bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
+  const int i = s.level;
+  const TexelStore& st = store(i);
+  const ParameterLayout L = fit_.layout();
+  const int n = L.size();
+  const int W = st.width(), H = st.height();
+  const int r = h_.neighbourRadius, colours = (r + 1) * (r + 1);
+  const int parentW = store(i - 1).width();
+  std::vector<double>& params = s.params[std::size_t(i)];
+  std::vector<double>& errors = s.errors[std::size_t(i)];
+  const std::vector<double>& parentParams = s.params[std::size_t(i - 1)];
+  const bool full = st.texelCount() <= h_.fullEffortTexels;
+  const TexelFitter::Effort effort =
+      full ? TexelFitter::Effort{fit_.maxRounds, fit_.jointIterations, fit_.lmIterations}
+           : h_.fineEffort;
+  const int rows = bandRows(st, h_.bandTexels);
+  const int bands = (H + rows - 1) / rows;
+  double weightSum = 0.0;
+  for (int k = 0; k < st.pairCount(); ++k) weightSum += st.sampling().weight(k);
+  const std::string prefix = "level " + std::to_string(i + 1) + "/" + std::to_string(levelCount()) +
+                             " pass " + std::to_string(s.pass + 1) + ": ";
+  const double levelN2 = levelNorm2(i);
+
+  for (int b = s.band; b < bands; ++b) {
+    if (stopRequested(c)) return false;
+    const int y0 = b * rows, y1 = std::min(H, y0 + rows);
+    const Btf band = st.load(0, y0, W, y1 - y0);
+    TexelFitter fitter(backend_, band, fit_);
+    fitter.setBMax(inputMax_);
+    const std::size_t first = std::size_t(y0) * W;
+    std::vector<double> local(params.begin() + std::ptrdiff_t(first * n),
+                              params.begin() + std::ptrdiff_t((first + band.texelCount()) * n));
+    // A band is all or nothing: cancelled midway, it is put back as it was,
+    // so the state stays one that a resume continues exactly.
+    const std::vector<double> savedParams = local;
+    const std::vector<double> savedErrors(
+        errors.begin() + std::ptrdiff_t(first),
+        errors.begin() + std::ptrdiff_t(first + band.texelCount()));
+    const std::vector<std::uint8_t> savedValid(
+        s.valid.begin() + std::ptrdiff_t(first),
+        s.valid.begin() + std::ptrdiff_t(first + band.texelCount()));
+    auto restoreBand = [&] {
+      std::copy(savedParams.begin(), savedParams.end(), params.begin() + std::ptrdiff_t(first * n));
+      std::copy(savedErrors.begin(), savedErrors.end(), errors.begin() + std::ptrdiff_t(first));
+      std::copy(savedValid.begin(), savedValid.end(), s.valid.begin() + std::ptrdiff_t(first));
+    };
+    SmoothnessPrior prior(h_.smoothness, std::vector<std::vector<const double*>>(band.texelCount()),
+                          fitter.norm2(), weightSum);
+    if (h_.smoothness.any()) fitter.setPrior(&prior);
+    for (int colour = 0; colour < colours; ++colour) {
+      std::vector<int> texels;
+      for (int t = 0; t < band.texelCount(); ++t) {
+        const int x = t % W, y = y0 + t / W;
+        if ((x % (r + 1)) + (r + 1) * (y % (r + 1)) == colour) texels.push_back(t);
+      }
+      if (texels.empty()) continue;
+      // N'_i(t): valid level-i texels in the window, and the parent (section 5).
+      for (int t : texels) {
+        auto& nb = prior.neighbours()[std::size_t(t)];
+        nb.clear();
+        const int x = t % W, y = y0 + t / W;
+        for (int dy = -r; dy <= r; ++dy)
+          for (int dx = -r; dx <= r; ++dx) {
+            const int qx = x + dx, qy = y + dy;
+            if ((dx == 0 && dy == 0) || qx < 0 || qy < 0 || qx >= W || qy >= H) continue;
+            const std::size_t q = std::size_t(qy) * W + std::size_t(qx);
+            if (s.valid[q]) nb.push_back(params.data() + q * n);
+          }
+        nb.push_back(parentParams.data() + std::size_t((y / 2) * parentW + x / 2) * n);
+      }
+      // Candidate starts: the neighbours' current parameters and, in the
+      // first pass, the parents of the upsampling window (section 5's
+      // upsampling proposes one blend; trying its ingredients as well costs
+      // two evaluations each and often starts far closer).
+      if (h_.candidates) {
+        std::vector<std::vector<const double*>> cands(texels.size());
+        const int pr = h_.upsamplingRadius;
+        for (std::size_t q = 0; q < texels.size(); ++q) {
+          const int t = texels[q], x = t % W, y = y0 + t / W;
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              const int qx = x + dx, qy = y + dy;
+              if ((dx == 0 && dy == 0) || qx < 0 || qy < 0 || qx >= W || qy >= H) continue;
+              const std::size_t g = std::size_t(qy) * W + std::size_t(qx);
+              if (s.valid[g]) cands[q].push_back(params.data() + g * n);
+            }
+          if (s.pass == 0)
+            for (int pIndex : parentWindow(x, y, parentW, store(i - 1).height(), pr))
+              cands[q].push_back(parentParams.data() + std::size_t(pIndex) * n);
+        }
+        fitter.chooseStart(texels, local, cands);
+      }
+      FitObserver o;
+      const int done = b * rows * W;
+      o.progress = [&](const FitStatus& f) {
+        if (!c.progress) return;
+        HierarchyEvent e;
+        e.stage = prefix + f.stage;
+        e.level = i;
+        e.levelCount = levelCount();
+        e.pass = s.pass + 1;
+        e.texelsDone = done + int(double(f.texelsDone) / f.texelsTotal * texels.size()) +
+                       colour * band.texelCount() / colours;
+        e.texelsTotal = W * H;
+        e.seconds = now();
+        // The level's error with the running class at its current SE.
+        double E = sum(errors), classNorm = 0.0, classE = 0.0;
+        for (int t : texels) {
+          classE += errors[first + std::size_t(t)];
+          classNorm += fitter.norm2()[std::size_t(t)];
+        }
+        E += f.seRatioPercent / 100.0 * classNorm - classE;
+        e.E = E;
+        e.seRatioPercent = levelN2 > 0 ? 100.0 * E / levelN2 : 0.0;
+        c.progress(e);
+      };
+      o.cancelled = [&] { return c.cancelled && c.cancelled(); };
+      const FitOutcome out = fitter.refine(texels, local, effort, o);
+      if (out.cancelled) {
+        restoreBand();  // the band is redone on resume
+        return false;
+      }
+      for (int t : texels) {
+        const std::size_t g = first + std::size_t(t);
+        std::copy(local.begin() + std::ptrdiff_t(std::size_t(t) * n),
+                  local.begin() + std::ptrdiff_t(std::size_t(t + 1) * n),
+                  params.begin() + std::ptrdiff_t(g * n));
+        errors[g] = fitter.lastErrors()[std::size_t(t)];
+        s.valid[g] = 1;
+      }
+    }
+    s.band = b + 1;
+    if (s.band < bands && c.checkpoint && now() - lastCheckpoint_ >= c.checkpointSeconds) {
+      s.seconds = now();
+      lastCheckpoint_ = s.seconds;
+      c.checkpoint(s);
+    }
+  }
+  s.band = 0;
+  ++s.pass;
+  return true;
+}
+
+// --no-hierarchy: the finest level only, every texel from its own initial guess.
+void HierarchicalFitter::fitBruteForce(HierarchyState& s, const Control& c) {
+  const TexelStore& st = store(0);
+  const int n = fit_.layout().size();
+  const int W = st.width(), H = st.height();
+  if (s.params.empty()) {
+    s.params.assign(1, std::vector<double>(std::size_t(st.texelCount()) * n, 0.0));
+    s.errors.assign(1, std::vector<double>(std::size_t(st.texelCount()), 0.0));
+    s.level = 0;
+    s.band = 0;
+  }
+  const int rows = bandRows(st, h_.bandTexels);
+  const int bands = (H + rows - 1) / rows;
+  for (int b = s.band; b < bands; ++b) {
+    if (stopRequested(c)) return;
+    const int y0 = b * rows, y1 = std::min(H, y0 + rows);
+    const Btf band = st.load(0, y0, W, y1 - y0);
+    TexelFitter fitter(backend_, band, fit_);
+    fitter.setBMax(inputMax_);
+    std::vector<int> texels(std::size_t(band.texelCount()));
+    std::iota(texels.begin(), texels.end(), 0);
+    std::vector<double> local;
+    FitObserver o;
+    o.progress = [&](const FitStatus& f) {
+      if (!c.progress) return;
+      HierarchyEvent e;
+      e.stage = "no hierarchy: " + f.stage;
+      e.levelCount = 1;
+      e.pass = 1;
+      e.texelsDone = y0 * W + f.texelsDone;
+      e.texelsTotal = W * H;
+      e.seconds = now();
+      c.progress(e);
+    };
+    o.cancelled = [&] { return c.cancelled && c.cancelled(); };
+    if (fitter.fit(texels, local, o).cancelled) return;
+    const std::vector<double> e = fitter.errors(texels, local);
+    std::copy(local.begin(), local.end(),
+              s.params[0].begin() + std::ptrdiff_t(std::size_t(y0) * W * n));
+    std::copy(e.begin(), e.end(), s.errors[0].begin() + std::ptrdiff_t(std::size_t(y0) * W));
+    s.band = b + 1;
+    if (c.checkpoint && now() - lastCheckpoint_ >= c.checkpointSeconds) {
+      s.seconds = now();
+      lastCheckpoint_ = s.seconds;
+      c.checkpoint(s);
+    }
+  }
+  s.pass = 1;
+  s.band = 0;
+  LevelStats ls;
+  ls.width = W;
+  ls.height = H;
+  ls.passes = 1;
+  ls.seconds = now();
+  s.stats = {ls};
+  s.done = true;
+}
+
+// ---- Checkpoints ----
+
+void writeCheckpoint(const std::string& path, const HierarchyState& s,
+                     const nlohmann::json& identity) {
+  Container c;
+  c.meta["format"] = "lobe-checkpoint";
+  c.meta["identity"] = identity;
+  c.meta["level"] = s.level;
+  c.meta["upsampled"] = s.upsampled;
+  c.meta["pass"] = s.pass;
+  c.meta["band"] = s.band;
+  c.meta["seconds"] = s.seconds;
+  c.meta["pass_start_e"] = s.passStartE;
+  c.meta["done"] = s.done;
+  c.meta["levels"] = s.params.size();
+  nlohmann::json stats = nlohmann::json::array();
+  for (const LevelStats& l : s.stats)
+    stats.push_back({{"level", l.level},
+                     {"width", l.width},
+                     {"height", l.height},
+                     {"passes", l.passes},
+                     {"seconds", l.seconds},
+                     {"se_ratio_percent", l.seRatioPercent}});
+  c.meta["stats"] = stats;
+  for (std::size_t i = 0; i < s.params.size(); ++i) {
+    c.blocks.emplace_back("params" + std::to_string(i), s.params[i]);
+    c.blocks.emplace_back("errors" + std::to_string(i), s.errors[i]);
+  }
+  c.blocks.emplace_back("valid", std::vector<double>(s.valid.begin(), s.valid.end()));
+  writeContainer(path, c);
+}
+
+HierarchyState readCheckpoint(const std::string& path, const nlohmann::json& identity) {
+  const Container c = readContainer(path);
+  if (c.meta.value("format", "") != "lobe-checkpoint")
+    throw InputError(path + ": not a checkpoint");
+  if (c.meta.value("identity", nlohmann::json()) != identity)
+    throw InputError(path +
+                     ": the checkpoint belongs to a different input or different settings; "
+                     "remove it or fit without --resume");
+  HierarchyState s;
+  try {
+    s.level = c.meta.at("level").get<int>();
+    s.upsampled = c.meta.at("upsampled").get<bool>();
+    s.pass = c.meta.at("pass").get<int>();
+    s.band = c.meta.at("band").get<int>();
+    s.seconds = c.meta.at("seconds").get<double>();
+    s.passStartE = c.meta.at("pass_start_e").get<double>();
+    s.done = c.meta.at("done").get<bool>();
+    const std::size_t levels = c.meta.at("levels").get<std::size_t>();
+    for (const auto& l : c.meta.at("stats"))
+      s.stats.push_back({l.at("level").get<int>(), l.at("width").get<int>(),
+                         l.at("height").get<int>(), l.at("passes").get<int>(),
+                         l.at("seconds").get<double>(), l.at("se_ratio_percent").get<double>()});
+    for (std::size_t i = 0; i < levels; ++i) {
+      const auto* p = c.block("params" + std::to_string(i));
+      const auto* e = c.block("errors" + std::to_string(i));
+      if (!p || !e) throw InputError(path + ": level " + std::to_string(i) + " is missing");
+      s.params.push_back(*p);
+      s.errors.push_back(*e);
+    }
+    if (const auto* v = c.block("valid")) s.valid.assign(v->begin(), v->end());
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path + ": malformed checkpoint (" + std::string(e.what()) + ")");
+  }
+  return s;
+}
+
+}  // namespace lobe
+
+namespace lobe {
+
+metrics::ErrorSums levelErrorSums(const TexelStore& store, const FitSettings& settings,
+                                  const std::vector<double>& params, GradientBackend& backend,
+                                  double inputMax, std::size_t bandTexels,
+                                  std::vector<double>* perTexel) {
+  const ParameterLayout L = settings.layout();
+  const int W = store.width(), H = store.height();
+  const int rows = bandRows(store, bandTexels);
+  metrics::ErrorSums sums;
+  sums.peak = inputMax;
+  sums.count = std::int64_t(store.texelCount()) * store.pairCount() * 3;
+  if (perTexel) perTexel->assign(std::size_t(store.texelCount()), 0.0);
+  for (int y0 = 0; y0 < H; y0 += rows) {
+    const int y1 = std::min(H, y0 + rows);
+    const Btf band = store.load(0, y0, W, y1 - y0);
+    TexelFitter fitter(backend, band, settings);
+    std::vector<int> texels(std::size_t(band.texelCount()));
+    std::iota(texels.begin(), texels.end(), 0);
+    const std::vector<double> local(
+        params.begin() + std::ptrdiff_t(std::size_t(y0) * W * L.size()),
+        params.begin() + std::ptrdiff_t(std::size_t(y1) * W * L.size()));
+    const std::vector<double> e = fitter.errors(texels, local);
+    for (std::size_t t = 0; t < e.size(); ++t) {
+      sums.squaredError += e[t];
+      sums.squaredReference += fitter.norm2()[t];
+      if (perTexel) (*perTexel)[std::size_t(y0) * W + t] = e[t];
+    }
+  }
+  return sums;
+}
+
+}  // namespace lobe

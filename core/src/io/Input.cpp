@@ -1,0 +1,82 @@
+#include "lobe/io/Input.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <numbers>
+
+#include "lobe/synth/MaterialGenerator.h"
+#include "lobe/util/Error.h"
+#include "lobe/util/Hash.h"
+
+namespace lobe::io {
+namespace {
+
+std::unique_ptr<BtfSource> openGenerated(const std::string& spec) {
+  synth::MaterialSpec m;
+  std::string name = spec.substr(1);
+  const auto colon = name.find(':');
+  if (colon != std::string::npos) {
+    const std::string size = name.substr(colon + 1);
+    char* end = nullptr;
+    const long n = std::strtol(size.c_str(), &end, 10);
+    if (size.empty() || *end || n < 1 || n > 4096)
+      throw InputError(spec + ": size must be an integer in 1..4096");
+    m.width = m.height = int(n);
+    name = name.substr(0, colon);
+  }
+  const auto names = synth::materialNames();
+  if (std::find(names.begin(), names.end(), name) == names.end()) {
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    throw InputError(spec + ": unknown material (known: " + list + ")");
+  }
+  m.name = name;
+  Btf btf = synth::generate(m);
+  btf.name = spec;
+  // The generator is a pure function of the spec and the code version.
+  Fnv1a sig;
+  sig.add(std::string_view("generated"));
+  sig.add(spec);
+  sig.add(std::string_view(LOBE_VERSION));
+  return ownedMemorySource(std::move(btf), "generated", sig.value());
+}
+
+double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * 180.0 / std::numbers::pi;
+}
+
+}  // namespace
+
+std::unique_ptr<BtfSource> openInput(const std::string& spec, const ReadOptions& options) {
+  if (!spec.empty() && spec[0] == '@') return openGenerated(spec);
+  return openSource(spec, options);
+}
+
+TexelStore inputStore(const BtfSource& source, const StoreBuildOptions& options) {
+  if (source.format() == "native" && source.isMappedStore()) return TexelStore::open(source.path());
+  return openCachedStore(source, options);
+}
+
+NearestPair nearestPair(const Sampling& s, const Direction& light, const Direction& view) {
+  NearestPair best;
+  best.lightMissDeg = best.viewMissDeg = 1e9;
+  for (int l = 0; l < s.lightCount(); ++l) {
+    const double d = angleDeg(s.lights()[std::size_t(l)].w, light.w);
+    if (d < best.lightMissDeg) {
+      best.lightMissDeg = d;
+      best.light = l;
+    }
+  }
+  for (int v = 0; v < s.viewCount(); ++v) {
+    const double d = angleDeg(s.views()[std::size_t(v)].w, view.w);
+    if (d < best.viewMissDeg) {
+      best.viewMissDeg = d;
+      best.view = v;
+    }
+  }
+  best.k = s.pairIndex(best.light, best.view);
+  return best;
+}
+
+}  // namespace lobe::io
