@@ -49,6 +49,9 @@ const char* kUsage =
     "  info INPUT [--json]\n"
     "  slice INPUT --light T,P --view T,P -o IMAGE(.exr|.png|.hdr)\n"
     "  fit INPUT -o PROJECT [--lobes J] [--variates Np] [--param optimized|fixed]\n"
+    "      [--smooth MU,XI,LAMBDA,LX,ALPHA] [--no-hierarchy] [--passes N] [--finest-passes N]\n"
+    "      [--resume]\n"
+    "      [--from PROJECT (add lobes to an earlier fit)] [--fine-iterations N]\n"
     "      [--threads N] [--seed S] [--time-limit SEC] [--target-se PERCENT] [--report FILE]\n"
     "      [--mu exact|lbfgsb] [--growth all|incremental] [--rounds N] [--joint-iterations N]\n"
     "      [--lm-iterations N] [--replace-passes N] [--init greedy|paper]\n"
@@ -112,21 +115,6 @@ class Args {
   std::vector<std::string> positional_;
 };
 
-// Any INPUT of CLI.md as an in-memory Btf for fitting and evaluation: the
-// generator's output as it is, anything on disk through its texel-major store.
-Btf openInput(const std::string& input) {
-  const auto source = io::openInput(input);
-  if (source->format() == "generated") {
-    Btf btf(source->width(), source->height(), source->sampling());
-    source->readTexelRows(0, source->height(), btf.data().data());
-    btf.name = input;
-    return btf;
-  }
-  Btf btf = io::inputStore(*source).load();
-  btf.name = input;
-  return btf;
-}
-
 // "THETA,PHI" in degrees.
 Direction parseDirection(const std::string& option, const std::string& value) {
   const auto comma = value.find(',');
@@ -171,21 +159,6 @@ class Progress {
   bool tty_;
   std::chrono::steady_clock::time_point last_{};
 };
-
-// Error of fitted parameters (stored as half floats) against btf.
-json errorReport(const Btf& btf, const FitSettings& settings, const std::vector<double>& params) {
-  const ParameterLayout L = settings.layout();
-  const Btf approx = reconstruct(btf, L, quantiseToHalf(L, params));
-  const metrics::ErrorSums sums = metrics::compare(btf, approx);
-  const std::size_t bytesParams = metrics::parameterBytes(btf.texelCount(), L.J, L.Np);
-  json r;
-  r["se_ratio_percent"] = metrics::seRatioPercent(sums);
-  r["psnr_db"] = metrics::psnrDb(sums);
-  r["bytes_params"] = bytesParams;
-  r["bytes_raw"] = btf.rawBytesHalf();
-  r["compression_ratio"] = metrics::compressionRatio(btf.rawBytesHalf(), bytesParams);
-  return r;
-}
 
 void writeJson(const std::string& path, const json& j) {
   const std::string tmp = path + ".tmp";
@@ -369,7 +342,9 @@ int cmdFit(int argc, char** argv) {
           "--passes",
           "--fine-iterations",
           "--band-texels",
-          "--checkpoint-seconds"});
+          "--checkpoint-seconds",
+          "--from",
+          "--finest-passes"});
   const std::string input = a.onlyPositional("INPUT");
   if (!a.has("-o")) throw InputError("fit: -o PROJECT is required");
   const std::string output = a.get("-o");
@@ -401,6 +376,7 @@ int cmdFit(int argc, char** argv) {
   h.enabled = !a.has("--no-hierarchy");
   if (a.has("--smooth")) h.smoothness = parseSmooth(a.get("--smooth"));
   h.maxPasses = int(a.integer("--passes", h.maxPasses, 1, 100));
+  h.finestPasses = int(a.integer("--finest-passes", h.finestPasses, 0, 100));
   h.fineEffort.jointIterations =
       int(a.integer("--fine-iterations", h.fineEffort.jointIterations, 0, 100000));
   h.bandTexels = std::size_t(a.integer("--band-texels", long(h.bandTexels), 1, 1L << 30));
@@ -438,6 +414,7 @@ int cmdFit(int argc, char** argv) {
   const json identity = {{"input_signature", hex64(signature)},
                          {"settings", settingsJson},
                          {"hierarchy", h.toJson()},
+                         {"from", a.get("--from", "")},
                          {"version", LOBE_VERSION}};
   const std::string checkpointPath = output + ".checkpoint";
   HierarchyState state;
@@ -447,6 +424,28 @@ int cmdFit(int argc, char** argv) {
     state = readCheckpoint(checkpointPath, identity);
     std::fprintf(stderr, "lobe: resuming at level %d, pass %d, band %d (%.1f s fitted)\n",
                  state.level + 1, state.pass + 1, state.band, state.seconds);
+  }
+
+  if (a.has("--from")) {
+    // Incremental J: start every level from an earlier fit with fewer lobes.
+    if (a.has("--resume")) throw InputError("fit: --from and --resume exclude each other");
+    if (!h.enabled) throw InputError("fit: --from needs the hierarchy (drop --no-hierarchy)");
+    const std::string from = a.get("--from");
+    const Project old = loadProject(from);
+    if (old.settings.variates != s.variates || old.settings.lobes >= s.lobes)
+      throw InputError(from + ": has J=" + std::to_string(old.settings.lobes) + ", Np=" +
+                       std::to_string(old.settings.variates) + "; --from needs the same Np and " +
+                       "fewer lobes than --lobes " + std::to_string(s.lobes));
+    if (int(old.levels.size()) + 1 != fitter.levelCount())
+      throw InputError(from + ": has " + std::to_string(old.levels.size() + 1) +
+                       " levels, the input's pyramid has " + std::to_string(fitter.levelCount()));
+    for (int i = 0; i + 1 < fitter.levelCount(); ++i)
+      if (old.levels[std::size_t(i)].width != fitter.store(i).width() ||
+          old.levels[std::size_t(i)].height != fitter.store(i).height())
+        throw InputError(from + ": level " + std::to_string(i) + " does not match the input");
+    for (const ProjectLevel& l : old.levels) state.seed.push_back(l.params);
+    state.seed.push_back(old.params);
+    state.seedLobes = old.settings.lobes;
   }
 
   json trace = json::array();
@@ -488,9 +487,10 @@ int cmdFit(int argc, char** argv) {
     writeCheckpoint(checkpointPath, state, identity);
     if (!finestReached) {
       std::fprintf(stderr,
-                   "lobe: fit: stopped at level %d of %d (SE %.4f%%); no project written, "
+                   "lobe: fit: stopped %s at level %d of %d (SE %.4f%%); no project written, "
                    "continue with --resume (checkpoint %s)\n",
-                   state.level + 1, fitter.levelCount(), lastSe, checkpointPath.c_str());
+                   hitTimeLimit ? "at the time limit" : "early", state.level + 1,
+                   fitter.levelCount(), lastSe, checkpointPath.c_str());
       return 1;
     }
   }
@@ -549,17 +549,57 @@ int cmdEval(int argc, char** argv) {
   Args a(argc, argv, 2, {"--json"}, {"--against", "--baseline", "--bytes"});
   const std::string path = a.onlyPositional("PROJECT");
   const Project project = loadProject(path);
-  const Btf btf = openInput(a.get("--against", project.input));
-  if (btf.width() != project.width || btf.height() != project.height)
-    throw InputError(btf.name + ": " + std::to_string(btf.width()) + "x" +
-                     std::to_string(btf.height()) + " texels, but " + path + " was fitted on " +
+  const std::string input = a.get("--against", project.input);
+  const auto source = io::openInput(input);
+  TexelStore finest = io::inputStore(*source);
+  if (finest.width() != project.width || finest.height() != project.height)
+    throw InputError(input + ": " + std::to_string(finest.width()) + "x" +
+                     std::to_string(finest.height()) + " texels, but " + path + " was fitted on " +
                      std::to_string(project.width) + "x" + std::to_string(project.height));
-  json r = errorReport(btf, project.settings, project.params);
+  const auto [lo, hi] = finest.valueRange();
+  const double inputMax = std::max(std::abs(double(lo)), std::abs(double(hi)));
+  const ParameterLayout L = project.settings.layout();
+  CpuGradientBackend backend;
+  const metrics::ErrorSums sums = levelErrorSums(
+      finest, project.settings, quantiseToHalf(L, project.params), backend, inputMax);
+  const std::size_t bytesParams = metrics::parameterBytes(finest.texelCount(), L.J, L.Np);
+  json r;
+  r["se_ratio_percent"] = metrics::seRatioPercent(sums);
+  r["psnr_db"] = metrics::psnrDb(sums);
+  r["bytes_params"] = bytesParams;
+  r["bytes_raw"] = finest.dataBytes();
+  r["compression_ratio"] = metrics::compressionRatio(finest.dataBytes(), bytesParams);
   r["lobes"] = project.settings.lobes;
   r["variates"] = project.settings.variates;
   r["parameterization"] = toString(project.settings.parameterization);
   r["fit_seconds"] = project.report.value("fit_seconds", 0.0);
-  r["levels"] = project.report.value("levels", json::array());
+  // Per level: the error of each level's parameters against that pyramid level.
+  json levels = json::array();
+  const json fitted = project.report.value("levels", json::array());
+  if (!project.levels.empty()) {
+    const Pyramid pyramid = Pyramid::build(TexelStore::open(finest.path()));
+    if (pyramid.levelCount() != int(project.levels.size()) + 1)
+      throw InputError(path + ": has " + std::to_string(project.levels.size() + 1) +
+                       " levels, the input's pyramid " + std::to_string(pyramid.levelCount()));
+    for (int i = 0; i < pyramid.levelCount(); ++i) {
+      const std::vector<double>& p =
+          i + 1 < pyramid.levelCount() ? project.levels[std::size_t(i)].params : project.params;
+      const metrics::ErrorSums e = levelErrorSums(pyramid.level(i), project.settings,
+                                                  quantiseToHalf(L, p), backend, inputMax);
+      json l = {{"level", i},
+                {"width", pyramid.level(i).width()},
+                {"height", pyramid.level(i).height()},
+                {"se_ratio_percent", metrics::seRatioPercent(e)}};
+      if (std::size_t(i) < fitted.size()) {
+        l["seconds"] = fitted[std::size_t(i)].value("seconds", 0.0);
+        l["passes"] = fitted[std::size_t(i)].value("passes", 0);
+      }
+      levels.push_back(l);
+    }
+  } else {
+    levels = fitted;
+  }
+  r["levels"] = levels;
   r["trace"] = project.report.value("trace", json::array());
   r["backend"] = project.report.value("backend", "cpu");
   r["threads"] = project.report.value("threads", 0);
@@ -567,6 +607,7 @@ int cmdEval(int argc, char** argv) {
   r["version"] = LOBE_VERSION;
   if (a.has("--baseline")) {
     if (a.get("--baseline") != "pca") throw InputError("eval: --baseline supports pca");
+    const Btf btf = finest.load();
     const std::size_t bytes = a.has("--bytes") ? std::size_t(a.integer("--bytes", 0, 1, 1L << 50))
                                                : r["bytes_params"].get<std::size_t>();
     const int C = baseline::pcaComponentsForBytes(btf.texelCount(), btf.pairCount(), bytes);
@@ -581,6 +622,9 @@ int cmdEval(int argc, char** argv) {
     std::printf("SE ratio %.4f%%  PSNR %.2f dB  compression %.1f:1\n",
                 r["se_ratio_percent"].get<double>(), r["psnr_db"].get<double>(),
                 r["compression_ratio"].get<double>());
+    for (const auto& l : levels)
+      std::printf("  level %d (%dx%d): SE ratio %.4f%%\n", l.value("level", 0), l.value("width", 0),
+                  l.value("height", 0), l.value("se_ratio_percent", 0.0));
     if (r.contains("baseline"))
       std::printf("PCA (%d components, %zu bytes): SE ratio %.4f%%\n",
                   r["baseline"]["components"].get<int>(), r["baseline"]["bytes"].get<std::size_t>(),

@@ -149,7 +149,7 @@ TEST_F(CliInput, BadInputsExitTwoWithOneLineAndLeaveNoCache) {
     const std::string t = path("cut.btf");
     fs::copy_file(btf, t, fs::copy_options::overwrite_existing);
     fs::resize_file(t, cut);
-    for (const std::string cmd : {"info " + t, "fit " + t + " -o " + path("x.lobe")}) {
+    for (const std::string& cmd : {"info " + t, "fit " + t + " -o " + path("x.lobe")}) {
       const Result r = lobe(cmd);
       EXPECT_EQ(r.code, 2) << cmd << " cut at " << cut << ": " << r.err;
       EXPECT_EQ(r.err.find("lobe: " + t), 0u) << r.err;

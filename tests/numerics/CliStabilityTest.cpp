@@ -3,8 +3,11 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -51,8 +54,13 @@ class CliStability : public ::testing::Test {
            ("lobe-cli-test-" + std::to_string(::getpid()) + "-" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
+    // The lobe processes inherit it: their texel stores stay in the test folder.
+    ::setenv("LOBE_CACHE_DIR", (dir_ / "cache").c_str(), 1);
   }
-  void TearDown() override { fs::remove_all(dir_); }
+  void TearDown() override {
+    ::unsetenv("LOBE_CACHE_DIR");
+    fs::remove_all(dir_);
+  }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
   fs::path dir_;
 };
@@ -117,6 +125,111 @@ TEST_F(CliStability, SampleInfoFitEvalRoundTrip) {
   ASSERT_TRUE(fs::exists(store));
   ASSERT_EQ(runLobe("fit " + store + " -o " + path("s.lobe") + " --lobes 2").code, 0);
   EXPECT_EQ(runLobe("eval " + path("s.lobe") + " --json --baseline pca").code, 0);
+}
+
+}  // namespace
+
+namespace {
+
+// `kill -9` in the middle of a fit, then `--resume`: the project equals that
+// of an uninterrupted run bit for bit (checkpoints hold the exact state at a
+// band boundary, and the fit is deterministic).
+TEST_F(CliStability, KilledFitResumesToTheSameProject) {
+  const std::string common =
+      " --lobes 3 --band-texels 8 --checkpoint-seconds 0 --fine-iterations 10 --joint-iterations 30"
+      " --lm-iterations 2";
+  ASSERT_EQ(runLobe("fit @default:8 -o " + path("full.lobe") + common).code, 0);
+  const lobe::Project full = lobe::loadProject(path("full.lobe"));
+
+  const std::string project = path("killed.lobe"), checkpoint = project + ".checkpoint";
+  bool killedMidway = false;
+  for (int attempt = 0; attempt < 5 && !killedMidway; ++attempt) {
+    fs::remove(checkpoint);
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      const std::string cmd = std::string("exec ") + LOBE_CLI_PATH + " fit @default:8 -o " +
+                              project + common + " >/dev/null 2>&1";
+      ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    // Wait for a few checkpoints, then kill without warning.
+    int seen = 0;
+    auto last = fs::file_time_type::min();
+    for (int i = 0; i < 4000 && seen < 3 + attempt; ++i) {
+      std::error_code ec;
+      const auto t = fs::last_write_time(checkpoint, ec);
+      if (!ec && t != last) {
+        last = t;
+        ++seen;
+      }
+      ::usleep(2000);
+    }
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    killedMidway = WIFSIGNALED(status) && fs::exists(checkpoint);
+  }
+  ASSERT_TRUE(killedMidway) << "the fit finished before it could be killed";
+  EXPECT_FALSE(fs::exists(project)) << "a killed fit must not leave a project";
+  const Result r = runLobe("fit @default:8 -o " + project + common + " --resume");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const lobe::Project resumed = lobe::loadProject(project);
+  ASSERT_EQ(resumed.params.size(), full.params.size());
+  EXPECT_EQ(resumed.params, full.params);
+  ASSERT_EQ(resumed.levels.size(), full.levels.size());
+  for (std::size_t i = 0; i < full.levels.size(); ++i)
+    EXPECT_EQ(resumed.levels[i].params, full.levels[i].params) << "level " << i;
+  EXPECT_FALSE(fs::exists(checkpoint)) << "a finished fit removes its checkpoint";
+  // Resuming without a checkpoint is bad usage.
+  EXPECT_EQ(runLobe("fit @default:8 -o " + project + common + " --resume").code, 2);
+}
+
+// Incremental J: lobes added to an earlier fit, which is never worse on the
+// finest level than the fit it started from.
+TEST_F(CliStability, AddingLobesToAFitLowersItsError) {
+  const std::string common = " --fine-iterations 10 --joint-iterations 30 --lm-iterations 2";
+  ASSERT_EQ(runLobe("fit @default:4 -o " + path("j2.lobe") + " --lobes 2" + common).code, 0);
+  const Result r = runLobe("fit @default:4 -o " + path("j4.lobe") + " --lobes 4 --from " +
+                           path("j2.lobe") + common);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const lobe::Project j2 = lobe::loadProject(path("j2.lobe"));
+  const lobe::Project j4 = lobe::loadProject(path("j4.lobe"));
+  EXPECT_EQ(j4.settings.lobes, 4);
+  EXPECT_EQ(j4.levels.size(), j2.levels.size());
+  EXPECT_LT(j4.report.at("se_ratio_percent").get<double>(),
+            j2.report.at("se_ratio_percent").get<double>());
+  // More lobes than the earlier fit is required.
+  EXPECT_EQ(
+      runLobe("fit @default:4 -o " + path("bad.lobe") + " --lobes 2 --from " + path("j4.lobe"))
+          .code,
+      2);
+}
+
+}  // namespace
+
+namespace {
+
+// --time-limit stops with exit 1 and a checkpoint that --resume finishes;
+// --target-se stops once the finest level is below the target.
+TEST_F(CliStability, TimeLimitAndTargetStopTheFit) {
+  const std::string project = path("t.lobe");
+  const std::string common = " --lobes 3 --fine-iterations 10 --joint-iterations 30";
+  Result r = runLobe("fit @default:8 -o " + project + common + " --time-limit 0.2");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("time limit"), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::exists(project + ".checkpoint"));
+  r = runLobe("fit @default:8 -o " + project + common + " --resume --report " + path("t.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(project));
+
+  r = runLobe("fit @default:8 -o " + path("g.lobe") + common + " --target-se 60 --report " +
+              path("g.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::ifstream in(path("g.json"));
+  const auto rep = nlohmann::json::parse(in);
+  EXPECT_EQ(rep.at("stopped"), "target-se");
+  EXPECT_LE(rep.at("se_ratio_percent").get<double>(), 60.0 * 1.05);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "lobe/btf/Btf.h"
+#include "lobe/fit/InitialGuess.h"
 #include "lobe/fit/Upsampling.h"
 #include "lobe/project/Container.h"
 #include "lobe/util/Error.h"
@@ -26,10 +27,12 @@ nlohmann::json HierarchySettings::toJson() const {
           {"neighbour_radius", neighbourRadius},
           {"upsampling_radius", upsamplingRadius},
           {"max_passes", maxPasses},
+          {"finest_passes", finestPasses},
           {"pass_tolerance", passTolerance},
           {"fine_rounds", fineEffort.rounds},
           {"fine_joint_iterations", fineEffort.jointIterations},
           {"fine_lm_iterations", fineEffort.lmIterations},
+          {"fine_lbfgs_memory", fineLbfgsMemory},
           {"full_effort_texels", fullEffortTexels},
           {"band_texels", bandTexels}};
 }
@@ -42,10 +45,12 @@ HierarchySettings HierarchySettings::fromJson(const nlohmann::json& j) {
     h.neighbourRadius = j.value("neighbour_radius", h.neighbourRadius);
     h.upsamplingRadius = j.value("upsampling_radius", h.upsamplingRadius);
     h.maxPasses = j.value("max_passes", h.maxPasses);
+    h.finestPasses = j.value("finest_passes", h.finestPasses);
     h.passTolerance = j.value("pass_tolerance", h.passTolerance);
     h.fineEffort.rounds = j.value("fine_rounds", h.fineEffort.rounds);
     h.fineEffort.jointIterations = j.value("fine_joint_iterations", h.fineEffort.jointIterations);
     h.fineEffort.lmIterations = j.value("fine_lm_iterations", h.fineEffort.lmIterations);
+    h.fineLbfgsMemory = j.value("fine_lbfgs_memory", h.fineLbfgsMemory);
     h.fullEffortTexels = j.value("full_effort_texels", h.fullEffortTexels);
     h.bandTexels = j.value("band_texels", h.bandTexels);
   } catch (const nlohmann::json::exception& e) {
@@ -63,6 +68,7 @@ void HierarchySettings::validate() const {
   if (upsamplingRadius < 0 || upsamplingRadius > 4)
     throw InputError("the upsampling radius must be in 0..4");
   if (maxPasses < 1 || maxPasses > 100) throw InputError("--passes must be in 1..100");
+  if (finestPasses < 0 || finestPasses > 100) throw InputError("--finest-passes must be in 0..100");
   if (bandTexels < 1) throw InputError("the band size must be at least one texel");
 }
 
@@ -147,19 +153,35 @@ HierarchyState HierarchicalFitter::run(const Control& control, HierarchyState s)
     return s;
   }
   while (!s.done && !stopRequested(control)) {
-    if (s.level == 0) {
+    if (s.level == 0 && s.seed.empty()) {
       if (!fitCoarsest(s, control)) break;
     } else {
       if (!s.upsampled) {
-        if (!upsample(s, control)) break;
+        if (!s.seed.empty()) {
+          // Incremental J: this level's earlier fit, grown, is the start.
+          const TexelStore& st = store(s.level);
+          s.params.push_back(grownSeed(s));
+          std::vector<double> e;
+          levelErrorSums(st, fit_, s.params.back(), backend_, inputMax_, h_.bandTexels, &e);
+          s.errors.push_back(std::move(e));
+          s.valid.assign(std::size_t(st.texelCount()), 0);
+          s.upsampled = true;
+          s.pass = 0;
+          s.band = 0;
+          s.passStartE = sum(s.errors.back());
+        } else if (!upsample(s, control)) {
+          break;
+        }
         checkpoint();
       }
-      if (s.pass < h_.maxPasses) {
+      const int maxPasses =
+          s.level + 1 == levelCount() && h_.finestPasses > 0 ? h_.finestPasses : h_.maxPasses;
+      if (s.pass < maxPasses) {
         if (!pass(s, control)) break;
         const double E = sum(s.errors.back());
         const bool converged = s.passStartE - E <= h_.passTolerance * s.passStartE;
         s.passStartE = E;
-        if (!converged && s.pass < h_.maxPasses) {
+        if (!converged && s.pass < maxPasses) {
           checkpoint();
           continue;
         }
@@ -305,6 +327,36 @@ bool HierarchicalFitter::upsample(HierarchyState& s, const Control& c) {
   return true;
 }
 
+std::vector<double> HierarchicalFitter::grownSeed(const HierarchyState& s) {
+  const TexelStore& st = store(s.level);
+  const ParameterLayout to = fit_.layout();
+  const int W = st.width(), H = st.height();
+  const std::vector<double>& old = s.seed[std::size_t(s.level)];
+  std::vector<double> out(std::size_t(st.texelCount()) * std::size_t(to.size()));
+  const int rows = bandRows(st, h_.bandTexels);
+  for (int y0 = 0; y0 < H; y0 += rows) {
+    const int y1 = std::min(H, y0 + rows);
+    const Btf band = st.load(0, y0, W, y1 - y0);
+    TexelFitter fitter(backend_, band, fit_);
+    fitter.setBMax(inputMax_);
+    tbb::parallel_for(0, band.texelCount(), [&](int t) {
+      const std::size_t g = std::size_t(y0) * W + std::size_t(t);
+      std::vector<double> x(
+          old.begin() + std::ptrdiff_t(g * std::size_t(ParameterLayout{s.seedLobes, to.Np}.size())),
+          old.begin() +
+              std::ptrdiff_t((g + 1) * std::size_t(ParameterLayout{s.seedLobes, to.Np}.size())));
+      for (int j = s.seedLobes; j < to.J; ++j) {
+        const ParameterLayout from{j, to.Np};
+        std::vector<double> next(std::size_t(ParameterLayout{j + 1, to.Np}.size()));
+        appendGreedyLobe(band, t, from, x.data(), fit_, fitter.bMax(), next.data());
+        x.swap(next);
+      }
+      std::copy(x.begin(), x.end(), out.begin() + std::ptrdiff_t(g * std::size_t(to.size())));
+    });
+  }
+  return out;
+}
+
 // One pass of Optimize with smoothness over the level, from band s.band on.
 bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
   const int i = s.level;
@@ -313,10 +365,13 @@ bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
   const int n = L.size();
   const int W = st.width(), H = st.height();
   const int r = h_.neighbourRadius, colours = (r + 1) * (r + 1);
-  const int parentW = store(i - 1).width();
+  // Level 0 has no parent (it is only refined here when growing J).
+  const bool hasParent = i > 0;
+  const int parentW = hasParent ? store(i - 1).width() : 0;
+  const int parentH = hasParent ? store(i - 1).height() : 0;
   std::vector<double>& params = s.params[std::size_t(i)];
   std::vector<double>& errors = s.errors[std::size_t(i)];
-  const std::vector<double>& parentParams = s.params[std::size_t(i - 1)];
+  const std::vector<double>& parentParams = s.params[std::size_t(hasParent ? i - 1 : i)];
   const bool full = st.texelCount() <= h_.fullEffortTexels;
   const TexelFitter::Effort effort =
       full ? TexelFitter::Effort{fit_.maxRounds, fit_.jointIterations, fit_.lmIterations}
@@ -333,7 +388,9 @@ bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
     if (stopRequested(c)) return false;
     const int y0 = b * rows, y1 = std::min(H, y0 + rows);
     const Btf band = st.load(0, y0, W, y1 - y0);
-    TexelFitter fitter(backend_, band, fit_);
+    FitSettings levelSettings = fit_;
+    if (!full) levelSettings.lbfgsMemory = h_.fineLbfgsMemory;
+    TexelFitter fitter(backend_, band, levelSettings);
     fitter.setBMax(inputMax_);
     const std::size_t first = std::size_t(y0) * W;
     std::vector<double> local(params.begin() + std::ptrdiff_t(first * n),
@@ -374,7 +431,10 @@ bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
             const std::size_t q = std::size_t(qy) * W + std::size_t(qx);
             if (s.valid[q]) nb.push_back(params.data() + q * n);
           }
-        nb.push_back(parentParams.data() + std::size_t((y / 2) * parentW + x / 2) * n);
+        if (hasParent)
+          nb.push_back(parentParams.data() + std::size_t(std::min(y / 2, parentH - 1) * parentW +
+                                                         std::min(x / 2, parentW - 1)) *
+                                                 n);
       }
       // Candidate starts: the neighbours' current parameters and, in the
       // first pass, the parents of the upsampling window (section 5's
@@ -382,19 +442,28 @@ bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
       // two evaluations each and often starts far closer).
       if (h_.candidates) {
         std::vector<std::vector<const double*>> cands(texels.size());
-        const int pr = h_.upsamplingRadius;
         for (std::size_t q = 0; q < texels.size(); ++q) {
           const int t = texels[q], x = t % W, y = y0 + t / W;
-          for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) {
-              const int qx = x + dx, qy = y + dy;
-              if ((dx == 0 && dy == 0) || qx < 0 || qy < 0 || qx >= W || qy >= H) continue;
-              const std::size_t g = std::size_t(qy) * W + std::size_t(qx);
-              if (s.valid[g]) cands[q].push_back(params.data() + g * n);
+          // The valid 4-neighbours at this level...
+          const int dx4[] = {-1, 1, 0, 0}, dy4[] = {0, 0, -1, 1};
+          for (int d = 0; d < 4; ++d) {
+            const int qx = x + dx4[d], qy = y + dy4[d];
+            if (qx < 0 || qy < 0 || qx >= W || qy >= H) continue;
+            const std::size_t g = std::size_t(qy) * W + std::size_t(qx);
+            if (s.valid[g]) cands[q].push_back(params.data() + g * n);
+          }
+          // ...and in the first pass the 2x2 parents nearest to the texel's
+          // position (its own and those towards its corner of the parent).
+          if (s.pass == 0 && hasParent && s.seed.empty()) {
+            const int px = std::min(x / 2, parentW - 1), py = std::min(y / 2, parentH - 1);
+            const int sx = x % 2 ? 1 : -1, sy = y % 2 ? 1 : -1;
+            for (const auto& [ox, oy] : {std::pair{0, 0}, {sx, 0}, {0, sy}, {sx, sy}}) {
+              const int qx = px + ox, qy = py + oy;
+              if (qx < 0 || qy < 0 || qx >= parentW || qy >= parentH) continue;
+              cands[q].push_back(parentParams.data() +
+                                 (std::size_t(qy) * parentW + std::size_t(qx)) * n);
             }
-          if (s.pass == 0)
-            for (int pIndex : parentWindow(x, y, parentW, store(i - 1).height(), pr))
-              cands[q].push_back(parentParams.data() + std::size_t(pIndex) * n);
+          }
         }
         fitter.chooseStart(texels, local, cands);
       }
@@ -462,6 +531,7 @@ void HierarchicalFitter::fitBruteForce(HierarchyState& s, const Control& c) {
   }
   const int rows = bandRows(st, h_.bandTexels);
   const int bands = (H + rows - 1) / rows;
+  double doneE = 0.0, doneN2 = 0.0;  // bands finished in this run
   for (int b = s.band; b < bands; ++b) {
     if (stopRequested(c)) return;
     const int y0 = b * rows, y1 = std::min(H, y0 + rows);
@@ -471,6 +541,7 @@ void HierarchicalFitter::fitBruteForce(HierarchyState& s, const Control& c) {
     std::vector<int> texels(std::size_t(band.texelCount()));
     std::iota(texels.begin(), texels.end(), 0);
     std::vector<double> local;
+    const double bandNorm2 = sum(fitter.norm2());
     FitObserver o;
     o.progress = [&](const FitStatus& f) {
       if (!c.progress) return;
@@ -481,6 +552,9 @@ void HierarchicalFitter::fitBruteForce(HierarchyState& s, const Control& c) {
       e.texelsDone = y0 * W + f.texelsDone;
       e.texelsTotal = W * H;
       e.seconds = now();
+      // Over the texels fitted so far: finished bands and this one as it stands.
+      e.E = doneE + f.seRatioPercent / 100.0 * bandNorm2;
+      e.seRatioPercent = doneN2 + bandNorm2 > 0 ? 100.0 * e.E / (doneN2 + bandNorm2) : 0.0;
       c.progress(e);
     };
     o.cancelled = [&] { return c.cancelled && c.cancelled(); };
@@ -489,6 +563,8 @@ void HierarchicalFitter::fitBruteForce(HierarchyState& s, const Control& c) {
     std::copy(local.begin(), local.end(),
               s.params[0].begin() + std::ptrdiff_t(std::size_t(y0) * W * n));
     std::copy(e.begin(), e.end(), s.errors[0].begin() + std::ptrdiff_t(std::size_t(y0) * W));
+    doneE += sum(e);
+    doneN2 += bandNorm2;
     s.band = b + 1;
     if (c.checkpoint && now() - lastCheckpoint_ >= c.checkpointSeconds) {
       s.seconds = now();
@@ -503,6 +579,8 @@ void HierarchicalFitter::fitBruteForce(HierarchyState& s, const Control& c) {
   ls.height = H;
   ls.passes = 1;
   ls.seconds = now();
+  const double n2 = levelNorm2(0);
+  ls.seRatioPercent = n2 > 0 ? 100.0 * sum(s.errors[0]) / n2 : 0.0;
   s.stats = {ls};
   s.done = true;
 }
@@ -536,6 +614,10 @@ void writeCheckpoint(const std::string& path, const HierarchyState& s,
     c.blocks.emplace_back("errors" + std::to_string(i), s.errors[i]);
   }
   c.blocks.emplace_back("valid", std::vector<double>(s.valid.begin(), s.valid.end()));
+  c.meta["seed_lobes"] = s.seedLobes;
+  c.meta["seed_levels"] = s.seed.size();
+  for (std::size_t i = 0; i < s.seed.size(); ++i)
+    c.blocks.emplace_back("seed" + std::to_string(i), s.seed[i]);
   writeContainer(path, c);
 }
 
@@ -569,6 +651,12 @@ HierarchyState readCheckpoint(const std::string& path, const nlohmann::json& ide
       s.errors.push_back(*e);
     }
     if (const auto* v = c.block("valid")) s.valid.assign(v->begin(), v->end());
+    s.seedLobes = c.meta.value("seed_lobes", 0);
+    for (std::size_t i = 0; i < c.meta.value("seed_levels", std::size_t(0)); ++i) {
+      const auto* p = c.block("seed" + std::to_string(i));
+      if (!p) throw InputError(path + ": seed level " + std::to_string(i) + " is missing");
+      s.seed.push_back(*p);
+    }
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path + ": malformed checkpoint (" + std::string(e.what()) + ")");
   }

@@ -40,10 +40,16 @@ struct HierarchySettings {
   int neighbourRadius = 1;   // N'_i(t): the (2r+1)^2 window at level i
   int upsamplingRadius = 1;  // N_{i-1}(t): the (2r+1)^2 parent window of Eq. (13)
   int maxPasses = 2;
+  // The finest level costs as much as all the others together (4/3 of the
+  // total): its own pass limit, 0 = maxPasses.
+  int finestPasses = 1;
   double passTolerance = 2e-3;  // another pass only if the level's E_err fell by more
   // Effort per pass on levels of more than fullEffortTexels texels; smaller
   // (coarse) levels are cheap and get the fit's full refine effort.
-  TexelFitter::Effort fineEffort{0, 40, 0};
+  TexelFitter::Effort fineEffort{0, 30, 0};
+  // L-BFGS-B corrections on those levels: from a close start few are needed,
+  // and with 20 the solver's own algebra took 16 % of a 256^2 pass.
+  int fineLbfgsMemory = 6;
   int fullEffortTexels = 16;
   // Before each solve, try the neighbours' (and in pass 1 the parents')
   // parameters as starts (TexelFitter::chooseStart).
@@ -82,6 +88,12 @@ struct HierarchyState {
   std::vector<std::uint8_t> valid;          // optimised at `level` (N'_i)
   std::vector<LevelStats> stats;            // finished levels
   bool done = false;
+  // Incremental J (section 7.1, "increase J if the error is large"): an
+  // earlier fit with seedLobes lobes, one parameter vector per level. Each
+  // level then starts from its own earlier fit with lobes added greedily on
+  // the residual, instead of from the initial guess or the upsampling.
+  std::vector<std::vector<double>> seed;
+  int seedLobes = 0;
 };
 
 class HierarchicalFitter {
@@ -114,6 +126,8 @@ class HierarchicalFitter {
   bool fitCoarsest(HierarchyState& s, const Control& c);
   void fitBruteForce(HierarchyState& s, const Control& c);
   bool upsample(HierarchyState& s, const Control& c);
+  // The seed's parameters of s.level with lobes appended up to the fit's J.
+  std::vector<double> grownSeed(const HierarchyState& s);
   bool pass(HierarchyState& s, const Control& c);
   bool stopRequested(const Control& c);
   // sum_k w_k ||rho_t(k)||^2 over the level (the SE ratio's denominator).

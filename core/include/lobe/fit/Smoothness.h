@@ -31,7 +31,7 @@ namespace lobe {
 
 struct SmoothnessWeights {
   // b_mu, b_xi, b_lambda, b_lx, b_alpha, in the CLI's --smooth order.
-  std::array<double, 5> beta{1e-3, 1e-3, 1e-3, 1e-3, 1e-3};
+  std::array<double, 5> beta{1e-4, 1e-4, 1e-6, 1e-6, 1e-4};
   bool any() const {
     for (double b : beta)
       if (b != 0.0) return true;
