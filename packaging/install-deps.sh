@@ -14,6 +14,12 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format
 )
+# `install-deps.sh --packages P...` installs just those, the same way
+# (packaging/install-fuzz-deps.sh uses it).
+if [ "${1:-}" = "--packages" ]; then
+  shift
+  PACKAGES=("$@")
+fi
 
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi

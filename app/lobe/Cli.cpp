@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -450,11 +451,12 @@ int cmdFit(int argc, char** argv) {
 
   json trace = json::array();
   Progress progress;
-  bool hitTimeLimit = false, reachedTarget = false;
+  // Set by the progress callback (which may run on the fitter's heartbeat thread).
+  std::atomic<bool> hitTimeLimit{false}, reachedTarget{false};
   double lastSe = 100.0, lastTrace = -1.0;
   HierarchicalFitter::Control ctl;
   ctl.progress = [&](const HierarchyEvent& e) {
-    if (e.seconds - lastTrace >= 0.5 || trace.empty()) {
+    if (e.seconds - lastTrace >= 0.25 || trace.empty()) {
       trace.push_back({{"t", e.seconds},
                        {"se_ratio_percent", e.seRatioPercent},
                        {"E", e.E},

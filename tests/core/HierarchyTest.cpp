@@ -7,6 +7,7 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -135,7 +136,7 @@ TEST_F(Hierarchy, CancellingMidwayKeepsAConsistentState) {
   CpuGradientBackend backend;
   HierarchicalFitter f(p, quickSettings(), quickHierarchy(), backend, inputMax(btf));
   const HierarchyState full = f.run({});
-  int calls = 0;
+  std::atomic<int> calls{0};
   HierarchicalFitter::Control c;
   c.progress = [&](const HierarchyEvent&) { ++calls; };
   c.cancelled = [&] { return calls > 40; };

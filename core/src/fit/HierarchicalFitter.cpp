@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <mutex>
 #include <numeric>
 #include <thread>
 
@@ -138,10 +140,56 @@ bool HierarchicalFitter::stopRequested(const Control& c) {
   return c.cancelled && c.cancelled();
 }
 
-HierarchyState HierarchicalFitter::run(const Control& control, HierarchyState s) {
+HierarchyState HierarchicalFitter::run(const Control& userControl, HierarchyState s) {
   startSeconds_ = s.seconds;
   clockStart_ = Clock::now();
   lastCheckpoint_ = now();
+  // Events come from the fit as it goes; a heartbeat repeats the last one
+  // (with the current time) when the fit is inside one long step (a band's
+  // load, a large batch), so observers see at least two samples a second.
+  Control control = userControl;
+  std::mutex eventMutex;
+  std::condition_variable stopHeartbeat;
+  bool finished = false;
+  HierarchyEvent last;
+  bool haveLast = false;
+  double lastEmit = 0.0;
+  std::thread heartbeat;
+  if (userControl.progress) {
+    control.progress = [&](const HierarchyEvent& e) {
+      std::lock_guard lock(eventMutex);
+      last = e;
+      haveLast = true;
+      lastEmit = e.seconds;
+      userControl.progress(e);
+    };
+    heartbeat = std::thread([&] {
+      std::unique_lock lock(eventMutex);
+      while (
+          !stopHeartbeat.wait_for(lock, std::chrono::milliseconds(200), [&] { return finished; }))
+        if (haveLast && now() - lastEmit >= 0.3) {
+          HierarchyEvent e = last;
+          e.seconds = now();
+          lastEmit = e.seconds;
+          userControl.progress(e);
+        }
+    });
+  }
+  struct Join {
+    std::thread& t;
+    std::mutex& m;
+    std::condition_variable& cv;
+    bool& done;
+    ~Join() {
+      if (!t.joinable()) return;
+      {
+        std::lock_guard lock(m);
+        done = true;
+      }
+      cv.notify_all();
+      t.join();
+    }
+  } join{heartbeat, eventMutex, stopHeartbeat, finished};
   auto checkpoint = [&] {
     s.seconds = now();
     lastCheckpoint_ = s.seconds;
@@ -275,7 +323,7 @@ bool HierarchicalFitter::upsample(HierarchyState& s, const Control& c) {
     TexelFitter fitter(backend_, band, fit_);
     fitter.setBMax(inputMax_);
     if (y0 == 0) fitter.bounds(L, 0, n, lower.data(), upper.data());
-    tbb::parallel_for(0, band.texelCount(), [&](int t) {
+    auto upsampleTexel = [&](int t) {
       const int x = t % W, y = y0 + t / W;
       const std::vector<int> window = parentWindow(x, y, pw, ph, r);
       std::vector<const float*> data;
@@ -287,11 +335,30 @@ bool HierarchicalFitter::upsample(HierarchyState& s, const Control& c) {
         data.push_back(parents.abrdf((py - py0) * pw + px));
         p.push_back(parentParams.data() + std::size_t(window[q]) * n);
       }
-      const std::vector<double> w =
-          upsamplingWeights(band.abrdf(t), data, band.sampling().weights(), centre);
+      const std::vector<double> w = upsamplingWeights(band.abrdf(t), data, band.pairCount(),
+                                                      band.sampling().weights(), centre);
       blendParameters(L, p, w, lower.data(), upper.data(),
                       params.data() + (std::size_t(y0) * W + std::size_t(t)) * n);
-    });
+    };
+    // In slices, so that progress (and the trace) keeps coming.
+    constexpr int kSlice = 2048;
+    for (int t0 = 0; t0 < band.texelCount(); t0 += kSlice) {
+      tbb::parallel_for(t0, std::min(band.texelCount(), t0 + kSlice), upsampleTexel);
+      if (c.progress) {
+        HierarchyEvent ev;
+        ev.stage =
+            "level " + std::to_string(i + 1) + "/" + std::to_string(levelCount()) + ": upsample";
+        ev.level = i;
+        ev.levelCount = levelCount();
+        ev.texelsDone = y0 * W + std::min(band.texelCount(), t0 + kSlice);
+        ev.texelsTotal = W * H;
+        ev.seconds = now();
+        ev.E = doneE;
+        ev.seRatioPercent =
+            doneNorm2 > 0 ? 100.0 * doneE / doneNorm2 : s.stats.back().seRatioPercent;
+        c.progress(ev);
+      }
+    }
     // The upsampled parameters' error, so the trace continues from where the
     // parents left off rather than from the zero model.
     std::vector<int> texels(std::size_t(band.texelCount()));
@@ -465,7 +532,27 @@ bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
             }
           }
         }
-        fitter.chooseStart(texels, local, cands);
+        // In slices, so that progress (and the trace) keeps coming.
+        constexpr std::size_t kSlice = 512;
+        for (std::size_t q0 = 0; q0 < texels.size(); q0 += kSlice) {
+          const std::size_t q1 = std::min(texels.size(), q0 + kSlice);
+          fitter.chooseStart(
+              {texels.begin() + std::ptrdiff_t(q0), texels.begin() + std::ptrdiff_t(q1)}, local,
+              {cands.begin() + std::ptrdiff_t(q0), cands.begin() + std::ptrdiff_t(q1)});
+          if (c.progress) {
+            HierarchyEvent e;
+            e.stage = prefix + "candidate starts";
+            e.level = i;
+            e.levelCount = levelCount();
+            e.pass = s.pass + 1;
+            e.texelsDone = b * rows * W + colour * band.texelCount() / colours;
+            e.texelsTotal = W * H;
+            e.seconds = now();
+            e.E = sum(errors);
+            e.seRatioPercent = levelN2 > 0 ? 100.0 * e.E / levelN2 : 0.0;
+            c.progress(e);
+          }
+        }
       }
       FitObserver o;
       const int done = b * rows * W;

@@ -5,6 +5,7 @@
 #include <array>
 #include <cassert>
 #include <cmath>
+#include <stdexcept>
 
 #include "lobe/model/ModelConstants.h"
 
@@ -50,7 +51,11 @@ int parentWindowCentre(int x, int y, int parentWidth, int parentHeight, int radi
 std::vector<double> upsamplingWeights(const float* child,
                                       const std::vector<const float*>& parentData,
                                       const std::vector<float>& pairWeights, int centre) {
-  assert(!pairWeights.empty() && "pass the pair count when the pair weights are uniform");
+  // Without weights K is unknown, and K = 0 would silently fall back to
+  // copying the central parent: a caller's mistake, not bad input.
+  if (pairWeights.empty())
+    throw std::invalid_argument(
+        "upsamplingWeights: pass the pair count when the weights are uniform");
   return upsamplingWeights(child, parentData, int(pairWeights.size()), pairWeights, centre);
 }
 
