@@ -359,13 +359,34 @@ bool HierarchicalFitter::upsample(HierarchyState& s, const Control& c) {
         c.progress(ev);
       }
     }
-    // The upsampled parameters' error, so the trace continues from where the
-    // parents left off rather than from the zero model.
+    // The unconstrained weights of Eq. (13) can be large and of both signs
+    // where parents are nearly collinear, and a blend of nonlinear parameters
+    // with such weights can be far worse than any parent (a negative blended
+    // bandwidth turns a lobe into a spike). So the blend is kept where its
+    // E_err is no worse than the central parent's, else the parent is copied.
+    // The errors also let the trace continue from where the parents left off.
     std::vector<int> texels(std::size_t(band.texelCount()));
     std::iota(texels.begin(), texels.end(), 0);
     std::vector<double> local(params.begin() + std::ptrdiff_t(y0) * W * n,
                               params.begin() + std::ptrdiff_t(y1) * W * n);
-    const std::vector<double> e = fitter.errors(texels, local);
+    std::vector<double> copied(local.size());
+    for (int t = 0; t < band.texelCount(); ++t) {
+      const int x = t % W, y = y0 + t / W;
+      const std::size_t centre =
+          std::size_t(std::min(y / 2, ph - 1)) * pw + std::size_t(std::min(x / 2, pw - 1));
+      std::copy(parentParams.begin() + std::ptrdiff_t(centre * n),
+                parentParams.begin() + std::ptrdiff_t((centre + 1) * n),
+                copied.begin() + std::ptrdiff_t(std::size_t(t) * n));
+    }
+    std::vector<double> e = fitter.errors(texels, local);
+    const std::vector<double> eCopy = fitter.errors(texels, copied);
+    for (int t = 0; t < band.texelCount(); ++t)
+      if (!(e[std::size_t(t)] <= eCopy[std::size_t(t)])) {
+        e[std::size_t(t)] = eCopy[std::size_t(t)];
+        std::copy(copied.begin() + std::ptrdiff_t(std::size_t(t) * n),
+                  copied.begin() + std::ptrdiff_t(std::size_t(t + 1) * n),
+                  params.begin() + std::ptrdiff_t((std::size_t(y0) * W + std::size_t(t)) * n));
+      }
     std::copy(e.begin(), e.end(), errors.begin() + std::ptrdiff_t(y0) * W);
     doneE += std::accumulate(e.begin(), e.end(), 0.0);
     doneNorm2 += std::accumulate(fitter.norm2().begin(), fitter.norm2().end(), 0.0);
