@@ -207,16 +207,9 @@ HierarchyState HierarchicalFitter::run(const Control& userControl, HierarchyStat
       if (!s.upsampled) {
         if (!s.seed.empty()) {
           // Incremental J: this level's earlier fit, grown, is the start.
-          const TexelStore& st = store(s.level);
-          s.params.push_back(grownSeed(s));
-          std::vector<double> e;
-          levelErrorSums(st, fit_, s.params.back(), backend_, inputMax_, h_.bandTexels, &e);
-          s.errors.push_back(std::move(e));
-          s.valid.assign(std::size_t(st.texelCount()), 0);
-          s.upsampled = true;
-          s.pass = 0;
-          s.band = 0;
-          s.passStartE = sum(s.errors.back());
+          std::vector<double> grown = grownSeed(s), e;
+          levelErrorSums(store(s.level), fit_, grown, backend_, inputMax_, h_.bandTexels, &e);
+          startLevel(s, std::move(grown), std::move(e));
         } else if (!upsample(s, control)) {
           break;
         }
@@ -405,14 +398,19 @@ bool HierarchicalFitter::upsample(HierarchyState& s, const Control& c) {
     }
   }
   if (stopRequested(c)) return false;
+  startLevel(s, std::move(params), std::move(errors));
+  return true;
+}
+
+void HierarchicalFitter::startLevel(HierarchyState& s, std::vector<double> params,
+                                    std::vector<double> errors) {
+  s.valid.assign(errors.size(), 0);
+  s.passStartE = sum(errors);
   s.params.push_back(std::move(params));
   s.errors.push_back(std::move(errors));
-  s.valid.assign(std::size_t(child.texelCount()), 0);
   s.upsampled = true;
   s.pass = 0;
   s.band = 0;
-  s.passStartE = sum(s.errors.back());
-  return true;
 }
 
 std::vector<double> HierarchicalFitter::grownSeed(const HierarchyState& s) {

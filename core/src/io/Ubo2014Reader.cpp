@@ -355,6 +355,19 @@ class Ubo2014Source : public BtfSource {
     path_ = std::move(name);
   }
 
+  // The header every layout shares (FORMATS.md 1-4): signature, meta block,
+  // sampling and texture size, which it checks and stores.
+  Meta readCommonHeader(ByteCursor& c, const SignatureInfo& sig) {
+    c.seek(sig.text.size());
+    const Meta meta = readMeta(c);
+    sampling_ = readSampling(c);
+    width_ = int(readExtent(c, "width"));
+    height_ = int(readExtent(c, "height"));
+    if (std::uint64_t(width_) * std::uint64_t(height_) > std::uint64_t(INT_MAX))
+      c.fail("texture of " + str(width_) + " x " + str(height_) + " texels is too large");
+    return meta;
+  }
+
   // Common to every layout once the sampling is known.
   void setCosine(bool cosineFlag) {
     cosineScale_.assign(std::size_t(pairCount()), 1.0f);
@@ -476,13 +489,7 @@ class FactorisedSource final : public Ubo2014Source {
                    const ReadOptions& options, MappedFile file, std::uint64_t signature)
       : Ubo2014Source(sig, bytes, std::move(name), options, std::move(file), signature) {
     ByteCursor c(bytes_, path_);
-    c.seek(sig.text.size());
-    const Meta meta = readMeta(c);
-    sampling_ = readSampling(c);
-    width_ = int(readExtent(c, "width"));
-    height_ = int(readExtent(c, "height"));
-    if (std::uint64_t(width_) * std::uint64_t(height_) > std::uint64_t(INT_MAX))
-      c.fail("texture of " + str(width_) + " x " + str(height_) + " texels is too large");
+    const Meta meta = readCommonHeader(c, sig);
     if (sig.rotations) skipRotations(c);
     const std::uint64_t K = std::uint64_t(pairCount());
     const std::uint64_t texels = std::uint64_t(texelCount());
@@ -713,14 +720,8 @@ class BdiSource final : public Ubo2014Source {
             const ReadOptions& options, MappedFile file, std::uint64_t signature)
       : Ubo2014Source(sig, bytes, std::move(name), options, std::move(file), signature) {
     ByteCursor c(bytes_, path_);
-    c.seek(sig.text.size());
-    const Meta meta = readMeta(c);
-    sampling_ = readSampling(c);
-    width_ = int(readExtent(c, "width"));
-    height_ = int(readExtent(c, "height"));
+    const Meta meta = readCommonHeader(c, sig);
     const std::uint64_t T = std::uint64_t(width_) * std::uint64_t(height_);
-    if (T > std::uint64_t(INT_MAX))
-      c.fail("texture of " + str(width_) + " x " + str(height_) + " texels is too large");
     const std::uint64_t linesAt = c.position();
     const std::uint32_t scanLines = c.u32("scan lines per chunk");
     if (scanLines == 0) c.fail("0 scan lines per chunk", linesAt);

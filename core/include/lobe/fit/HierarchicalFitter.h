@@ -126,6 +126,8 @@ class HierarchicalFitter {
   bool fitCoarsest(HierarchyState& s, const Control& c);
   void fitBruteForce(HierarchyState& s, const Control& c);
   bool upsample(HierarchyState& s, const Control& c);
+  // Makes params (with their E_err) the starting point of s.level's passes.
+  void startLevel(HierarchyState& s, std::vector<double> params, std::vector<double> errors);
   // The seed's parameters of s.level with lobes appended up to the fit's J.
   std::vector<double> grownSeed(const HierarchyState& s);
   bool pass(HierarchyState& s, const Control& c);
