@@ -45,6 +45,7 @@ if(LOBE_SANITIZE)
 endif()
 
 add_subdirectory(core)
+add_subdirectory(gpu)
 add_subdirectory(app)
 
 if(LOBE_BUILD_TESTS)

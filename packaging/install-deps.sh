@@ -13,7 +13,10 @@ PACKAGES=(
   openimageio-tools libopencv-core-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format
+  libepoxy-dev libegl-dev libgl-dev libegl1 libegl-mesa0 libgl1-mesa-dri
 )
+# OpenGL 4.3 through libepoxy and EGL: Mesa's llvmpipe (libgl1-mesa-dri) gives a
+# headless GL 4.5 core context on machines without a GPU, so the GPU tests run in CI.
 # `install-deps.sh --packages P...` installs just those, the same way
 # (packaging/install-fuzz-deps.sh uses it).
 if [ "${1:-}" = "--packages" ]; then

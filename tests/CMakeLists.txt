@@ -4,13 +4,14 @@ include(GoogleTest)
 # One executable per test folder; the folder name is the CTest label
 # (`ctest -L core`, `ctest -L io`, `ctest -L numerics`).
 function(lobe_add_test_folder folder)
+  set(extra_libs ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
   if(NOT sources)
     return()
   endif()
   set(target lobe_tests_${folder})
   add_executable(${target} ${sources})
-  target_link_libraries(${target} PRIVATE lobe::core lobe::warnings GTest::gtest_main OpenImageIO::OpenImageIO)
+  target_link_libraries(${target} PRIVATE lobe::core lobe::warnings GTest::gtest_main OpenImageIO::OpenImageIO ${extra_libs})
   target_compile_definitions(${target} PRIVATE LOBE_CLI_PATH="$<TARGET_FILE:lobe>")
   add_dependencies(${target} lobe)
   gtest_discover_tests(${target} PROPERTIES LABELS ${folder} DISCOVERY_TIMEOUT 60)
@@ -18,7 +19,9 @@ endfunction()
 
 lobe_add_test_folder(core)
 lobe_add_test_folder(io)
-lobe_add_test_folder(numerics)
+lobe_add_test_folder(numerics lobe::gpu)
+# GPU tests run on llvmpipe in CI and never skip: no GL 4.3 context is a failure.
+lobe_add_test_folder(gpu lobe::gpu)
 
 # libFuzzer smoke run (docs/FUZZING.md), only where clang++-14 is installed:
 # builds fuzz/ into the build tree and runs each target for 15 s.
