@@ -531,6 +531,11 @@ int cmdFit(int argc, char** argv) {
   report["threads"] = usedThreads;
   report["seed"] = s.seed;
   report["version"] = LOBE_VERSION;
+  report["abnormal_terminations"] = state.abnormal;
+  if (state.abnormal > 0)
+    log::info("fit: " + std::to_string(state.abnormal) +
+              " L-BFGS-B solves ended abnormally (no decrease along the search direction); "
+              "each kept its best point");
   report["stopped"] = hitTimeLimit ? "time-limit" : reachedTarget ? "target-se" : "converged";
   project.report = report;
   saveProject(output, project);

@@ -285,6 +285,7 @@ bool HierarchicalFitter::fitCoarsest(HierarchyState& s, const Control& c) {
   o.cancelled = [&] { return c.cancelled && c.cancelled(); };
   const FitOutcome out = fitter.fit(texels, params, o);
   if (out.cancelled) return false;
+  s.abnormal += out.abnormal;
   s.params = {params};
   s.errors = {fitter.errors(texels, params)};
   s.pass = 1;
@@ -603,6 +604,7 @@ bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
         restoreBand();  // the band is redone on resume
         return false;
       }
+      s.abnormal += out.abnormal;
       for (int t : texels) {
         const std::size_t g = first + std::size_t(t);
         std::copy(local.begin() + std::ptrdiff_t(std::size_t(t) * n),
@@ -705,6 +707,7 @@ void writeCheckpoint(const std::string& path, const HierarchyState& s,
   c.meta["seconds"] = s.seconds;
   c.meta["pass_start_e"] = s.passStartE;
   c.meta["done"] = s.done;
+  c.meta["abnormal"] = s.abnormal;
   c.meta["levels"] = s.params.size();
   nlohmann::json stats = nlohmann::json::array();
   for (const LevelStats& l : s.stats)
@@ -744,6 +747,7 @@ HierarchyState readCheckpoint(const std::string& path, const nlohmann::json& ide
     s.seconds = c.meta.at("seconds").get<double>();
     s.passStartE = c.meta.at("pass_start_e").get<double>();
     s.done = c.meta.at("done").get<bool>();
+    s.abnormal = c.meta.value("abnormal", 0);  // absent in checkpoints of 0.1.0 before it
     const std::size_t levels = c.meta.at("levels").get<std::size_t>();
     for (const auto& l : c.meta.at("stats"))
       s.stats.push_back({l.at("level").get<int>(), l.at("width").get<int>(),

@@ -505,6 +505,12 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
   const int n = int(free.size());
   std::vector<double> lo(n), hi(n);
   bounds(L, 0, n, lo.data(), hi.data());
+  std::vector<Block> blockOf(n);
+  for (int q = 0; q < n; ++q)
+    blockOf[q] = free[q] < L.xiOffset()       ? Block::Mu
+                 : free[q] < L.lambdaOffset() ? Block::Xi
+                 : free[q] < L.alphaOffset()  ? Block::Lambda
+                                              : Block::Alpha;
   Run progress(*this, L, texels, params, observer, start, "");
   for (int t : texels) progress.setError(t, errors[t]);
   progress.sliced(
@@ -520,10 +526,21 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
         for (int it = 0; it < iterations; ++it) {
           // Levenberg-Marquardt with Marquardt's diagonal scaling; the floor of 1e-12 of
           // the largest diagonal keeps gauge directions (the radial part of each centre,
-          // the common scale of an alpha pair) solvable. Steps are projected into the
-          // section 7.2 bounds.
-          const Eigen::VectorXd diag =
-              H.diagonal().cwiseMax(1e-12 * std::max(H.diagonal().maxCoeff(), 1e-300));
+          // the common scale of an alpha pair) solvable. The floor is taken per block:
+          // the mu entries of H do not change when the data is scaled by s, those of
+          // xi, lambda and alpha scale by s^2, so one floor over all of them made the
+          // polish depend on the data's scale (at 1e-6 or 1e6 it floored a whole block;
+          // tests/numerics ExtremeCases.DynamicRange...). Per block, Marquardt's
+          // scaling keeps the step invariant to the scale. Steps are projected into
+          // the section 7.2 bounds.
+          Eigen::VectorXd diag = H.diagonal();
+          for (const Block b : {Block::Mu, Block::Xi, Block::Lambda, Block::Alpha}) {
+            double largest = 0.0;
+            for (int q = 0; q < n; ++q)
+              if (blockOf[q] == b) largest = std::max(largest, diag[q]);
+            for (int q = 0; q < n; ++q)
+              if (blockOf[q] == b) diag[q] = std::max(diag[q], 1e-12 * std::max(largest, 1e-300));
+          }
           // Variables on a bound whose descent direction points outwards are held
           // (an active set); clamping their steps instead stalls the iteration.
           std::vector<char> held(n, 0);

@@ -209,6 +209,15 @@ class ImageFolderSource final : public BtfSource {
       } else {
         for (int c = 0; c < 3; ++c) out[c] = v[map[c]];
       }
+      // NaN or Inf in a measured image is rejected (docs/INPUT.md), named by file
+      // and pixel here where the file is known; masking it would silently change
+      // the material.
+      if (!(std::isfinite(out[0]) && std::isfinite(out[1]) && std::isfinite(out[2])))
+        throw InputError(
+            image.path + ": non-finite value (" +
+            (std::isnan(out[0]) || std::isnan(out[1]) || std::isnan(out[2]) ? "NaN" : "Inf") +
+            ") at pixel (" + std::to_string(t % std::size_t(width_)) + ", " +
+            std::to_string(t / std::size_t(width_)) + ")");
     }
   }
 

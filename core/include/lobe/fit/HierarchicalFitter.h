@@ -87,6 +87,9 @@ struct HierarchyState {
   std::vector<std::vector<double>> errors;  // E_err per texel, levels 0 .. level
   std::vector<std::uint8_t> valid;          // optimised at `level` (N'_i)
   std::vector<LevelStats> stats;            // finished levels
+  // L-BFGS-B abnormal terminations (e.g. a line search that found no decrease),
+  // each recovered at the solver's best point; counted for the fit report.
+  int abnormal = 0;
   bool done = false;
   // Incremental J (section 7.1, "increase J if the error is large"): an
   // earlier fit with seedLobes lobes, one parameter vector per level. Each
