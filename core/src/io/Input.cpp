@@ -55,7 +55,18 @@ std::unique_ptr<BtfSource> openInput(const std::string& spec, const ReadOptions&
 
 TexelStore inputStore(const BtfSource& source, const StoreBuildOptions& options) {
   if (source.format() == "native" && source.isMappedStore()) return TexelStore::open(source.path());
-  return openCachedStore(source, options);
+  StoreBuildOptions o = options;
+  // LOBE_MEMORY_BUDGET_MB bounds the buffers of a store build (docs/INPUT.md), for
+  // machines with less memory than the 2 GiB default and for the memory test.
+  if (const char* mb = std::getenv("LOBE_MEMORY_BUDGET_MB"); mb && *mb) {
+    char* end = nullptr;
+    const double v = std::strtod(mb, &end);
+    if (*end != '\0' || !(v >= 1.0) || v > 1e7)
+      throw InputError(std::string("LOBE_MEMORY_BUDGET_MB: '") + mb +
+                       "' is not a size in MiB of at least 1");
+    o.memoryBudgetBytes = std::size_t(v * 1024.0 * 1024.0);
+  }
+  return openCachedStore(source, o);
 }
 
 NearestPair nearestPair(const Sampling& s, const Direction& light, const Direction& view) {
