@@ -2,6 +2,8 @@
 // InputError (exit 2) or WorkError (exit 1) and leaves as one line on stderr.
 
 #include "Cli.h"
+#include "RenderCommand.h"
+#include "ReportCommand.h"
 
 #include <tbb/global_control.h>
 #include <unistd.h>
@@ -22,11 +24,14 @@
 #include <vector>
 
 #include "lobe/baseline/PcaBaseline.h"
+#include "lobe/baseline/TensorBaseline.h"
 #include "lobe/btf/Btf.h"
 #include "lobe/btf/TexelStore.h"
 #include "lobe/fit/CpuGradientBackend.h"
 #include "lobe/fit/HierarchicalFitter.h"
+#include "lobe/fit/ModelSelection.h"
 #include "lobe/fit/TexelFitter.h"
+#include "lobe/gpu/GlGradientBackend.h"
 #include "lobe/io/FolderLayouts.h"
 #include "lobe/io/ImageFile.h"
 #include "lobe/io/Input.h"
@@ -51,12 +56,18 @@ const char* kUsage =
     "  slice INPUT --light T,P --view T,P -o IMAGE(.exr|.png|.hdr)\n"
     "  fit INPUT -o PROJECT [--lobes J] [--variates Np] [--param optimized|fixed]\n"
     "      [--smooth MU,XI,LAMBDA,LX,ALPHA] [--no-hierarchy] [--passes N] [--finest-passes N]\n"
-    "      [--resume]\n"
+    "      [--resume] [--backend cpu|gl|auto]\n"
     "      [--from PROJECT (add lobes to an earlier fit)] [--fine-iterations N]\n"
     "      [--threads N] [--seed S] [--time-limit SEC] [--target-se PERCENT] [--report FILE]\n"
+    "      [--max-lobes J] [--max-variates Np] (with --target-se and no --lobes: J, Np and the\n"
+    "      parameterization are chosen by trial fits)\n"
     "      [--mu exact|lbfgsb] [--growth all|incremental] [--rounds N] [--joint-iterations N]\n"
     "      [--lm-iterations N] [--replace-passes N] [--init greedy|paper]\n"
-    "  eval PROJECT [--against INPUT] [--json] [--baseline pca]\n"
+    "  eval PROJECT [--against INPUT] [--json] [--baseline pca|tensor|pca,tensor] [--bytes N]\n"
+    "      [--backend cpu|gl|auto]\n"
+    "  report REPORT.json [REPORT2.json ...] -o PLOT.svg|PLOT.png [--title T] [--labels A,B,...]\n"
+    "  render PROJECT (--light T,P --view T,P | --scene SCENE.json) -o IMAGE [--backend gl|cpu]\n"
+    "      [--mode filter|reconstruct|raw] [--level N] [--size WxH] [--input INPUT]\n"
     "INPUT: an image folder (UBO2003, UTIA, ATRIUM), a UBO2014 .btf, a native store (.lbtf),\n"
     "       or @default (the embedded sample) / @MATERIAL[:SIZE]\n";
 
@@ -320,6 +331,81 @@ nlohmann::json levelsReport(const HierarchyState& st) {
   return levels;
 }
 
+// --target-se without --lobes: after the trials pick J, a fit that misses the
+// target grows J (section 7.1's incremental J, through --from) and fits again,
+// until the target is met or --max-lobes is reached. Each round is a cmdFit of
+// its own; this carries what the rounds share.
+struct TargetGrowth {
+  bool active = false;         // this cmdFit is a growth round
+  double secondsBefore = 0.0;  // fitting time of the earlier rounds
+  nlohmann::json selection;    // the trials' report
+  nlohmann::json rounds = nlohmann::json::array();
+  int maxLobes = 32;
+};
+TargetGrowth gGrowth;
+
+// The arguments of the next round: the user's, with J and the start replaced.
+std::vector<std::string> growthArguments(int argc, char** argv, const std::string& output,
+                                         const FitSettings& s, int lobes) {
+  std::vector<std::string> out;
+  for (int i = 0; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--resume") continue;
+    if (arg == "--lobes" || arg == "--from" || arg == "--variates" || arg == "--param") {
+      ++i;  // and its value
+      continue;
+    }
+    out.push_back(arg);
+  }
+  for (const std::string& a :
+       {std::string("--from"), output, std::string("--lobes"), std::to_string(lobes),
+        std::string("--variates"), std::to_string(s.variates), std::string("--param"),
+        toString(s.parameterization)})
+    out.push_back(a);
+  return out;
+}
+
+json selectionReport(const ModelChoice& choice, double targetSe) {
+  json trials = json::array();
+  for (const SelectionTrial& t : choice.trials)
+    trials.push_back({{"lobes", t.lobes},
+                      {"variates", t.variates},
+                      {"parameterization", toString(t.parameterization)},
+                      {"se_ratio_percent", t.seRatioPercent},
+                      {"seconds", t.seconds},
+                      {"meets", t.meets}});
+  return {{"target_se_percent", targetSe},
+          {"trials_met_target", choice.meetsTarget},
+          {"lobes", choice.settings.lobes},
+          {"variates", choice.settings.variates},
+          {"parameterization", toString(choice.settings.parameterization)},
+          {"projected_se_ratio_percent", choice.projectedSeRatioPercent},
+          {"trials", trials}};
+}
+
+// The gradient backend of --backend cpu|gl|auto (CLI.md; cpu by default). gl needs an
+// OpenGL 4.3 core context, made headless on this thread (which then owns it): without
+// one, gl is a usage error (exit 2) that says what is missing, and auto falls back to
+// cpu with a warning. `renderer` receives GL_RENDERER when the GL backend is used.
+std::unique_ptr<GradientBackend> makeBackend(const std::string& command, const std::string& name,
+                                             std::string& renderer) {
+  if (name != "cpu" && name != "gl" && name != "auto")
+    throw InputError(command + ": --backend must be cpu, gl or auto, got '" + name + "'");
+  if (name == "cpu") return std::make_unique<CpuGradientBackend>();
+  try {
+    auto gl = std::make_unique<gpu::GlGradientBackend>();
+    renderer = gl->context().renderer();
+    return gl;
+  } catch (const gpu::GpuUnavailable& e) {
+    const std::string kWhat = "OpenGL 4.3 core is not available";
+    std::string why = e.what();
+    if (why.rfind(kWhat, 0) != 0) why = kWhat + " (" + why + ")";
+    if (name == "gl") throw InputError(command + ": --backend gl: " + why);
+    log::warning(command + ": --backend auto: " + why + "; using the cpu backend");
+    return std::make_unique<CpuGradientBackend>();
+  }
+}
+
 int cmdFit(int argc, char** argv) {
   Args a(argc, argv, 2, {"--resume", "--no-hierarchy"},
          {"-o",
@@ -345,13 +431,16 @@ int cmdFit(int argc, char** argv) {
           "--band-texels",
           "--checkpoint-seconds",
           "--from",
-          "--finest-passes"});
+          "--finest-passes",
+          "--max-lobes",
+          "--max-variates"});
   const std::string input = a.onlyPositional("INPUT");
   if (!a.has("-o")) throw InputError("fit: -o PROJECT is required");
   const std::string output = a.get("-o");
-  const std::string backendName = a.get("--backend", "cpu");
-  if (backendName != "cpu")
-    throw InputError("fit: --backend " + backendName + " is not available in this build (use cpu)");
+  std::string glRenderer;
+  const std::unique_ptr<GradientBackend> backendOwner =
+      makeBackend("fit", a.get("--backend", "cpu"), glRenderer);
+  GradientBackend& backend = *backendOwner;
 
   FitSettings s;
   s.lobes = int(a.integer("--lobes", 8, 1, 64));
@@ -397,7 +486,40 @@ int cmdFit(int argc, char** argv) {
   const auto [lo, hi] = finest.valueRange();
   const double inputMax = std::max(std::abs(double(lo)), std::abs(double(hi)));
   Pyramid pyramid = Pyramid::build(std::move(finest));
-  CpuGradientBackend backend;
+  // --target-se without --lobes: J, Np and the parameterization come from trial
+  // fits of a sample of the finest level (fit/ModelSelection.h).
+  std::optional<ModelChoice> choice;
+  if (targetSe > 0 && !a.has("--lobes") && !a.has("--from") && !gGrowth.active) {
+    SelectionLimits limits;
+    limits.maxLobes = int(a.integer("--max-lobes", limits.maxLobes, 1, 64));
+    limits.maxVariates = int(a.integer("--max-variates", limits.maxVariates, 1, 8));
+    choice = chooseModel(pyramid.finest(), targetSe, s, limits, backend, inputMax);
+    s = choice->settings;
+    for (const SelectionTrial& t : choice->trials)
+      std::printf("trial J = %d, Np = %d, %s: SE %.4f%% (%.1f s)%s\n", t.lobes, t.variates,
+                  toString(t.parameterization).c_str(), t.seRatioPercent, t.seconds,
+                  t.meets ? "  meets" : "");
+    std::fflush(stdout);
+    if (!choice->meetsTarget) {
+      // Say so before spending the fit's time: nothing within the limits will do.
+      if (a.has("--report"))
+        writeJson(a.get("--report"),
+                  {{"model_selection", selectionReport(*choice, targetSe)}, {"target_met", false}});
+      std::fprintf(stderr,
+                   "lobe: fit: the target SE ratio of %g%% cannot be met within --max-lobes %d "
+                   "and --max-variates %d: the best trial reached %.4f%% (J = %d, Np = %d), and "
+                   "about %.3g%% is expected at J = %d; nothing was fitted\n",
+                   targetSe, limits.maxLobes, limits.maxVariates, choice->trialSeRatioPercent,
+                   s.lobes, s.variates, choice->projectedSeRatioPercent, limits.maxLobes);
+      return 1;
+    }
+    std::printf("chose J = %d, Np = %d, %s\n", s.lobes, s.variates,
+                toString(s.parameterization).c_str());
+    std::fflush(stdout);
+    gGrowth.selection = selectionReport(*choice, targetSe);
+    gGrowth.maxLobes = limits.maxLobes;
+  }
+  const bool growOnMiss = choice.has_value() || gGrowth.active;
   HierarchicalFitter fitter(pyramid, s, h, backend, inputMax);
 
   // A checkpoint only continues the same fit of the same data.
@@ -457,7 +579,7 @@ int cmdFit(int argc, char** argv) {
   HierarchicalFitter::Control ctl;
   ctl.progress = [&](const HierarchyEvent& e) {
     if (e.seconds - lastTrace >= 0.25 || trace.empty()) {
-      trace.push_back({{"t", e.seconds},
+      trace.push_back({{"t", gGrowth.secondsBefore + e.seconds},
                        {"se_ratio_percent", e.seRatioPercent},
                        {"E", e.E},
                        {"level", e.level},
@@ -472,7 +594,7 @@ int cmdFit(int argc, char** argv) {
     fs.seconds = e.seconds;
     fs.seRatioPercent = e.seRatioPercent;
     progress.update(fs);
-    if (timeLimit > 0 && e.seconds >= timeLimit) hitTimeLimit = true;
+    if (timeLimit > 0 && gGrowth.secondsBefore + e.seconds >= timeLimit) hitTimeLimit = true;
     // The target is judged on the finest level only.
     if (targetSe > 0 && e.level + 1 == e.levelCount && e.pass > 0 && e.seRatioPercent <= targetSe)
       reachedTarget = true;
@@ -519,7 +641,7 @@ int cmdFit(int argc, char** argv) {
   report["bytes_params"] = bytesParams;
   report["bytes_raw"] = bytesRaw;
   report["compression_ratio"] = metrics::compressionRatio(bytesRaw, bytesParams);
-  report["fit_seconds"] = state.seconds;
+  report["fit_seconds"] = gGrowth.secondsBefore + state.seconds;
   report["lobes"] = s.lobes;
   report["variates"] = s.variates;
   report["parameterization"] = toString(s.parameterization);
@@ -528,10 +650,16 @@ int cmdFit(int argc, char** argv) {
   report["levels"] = levelsReport(state);
   report["trace"] = trace;
   report["backend"] = backend.name();
+  if (!glRenderer.empty()) report["gl_renderer"] = glRenderer;
   report["threads"] = usedThreads;
   report["seed"] = s.seed;
   report["version"] = LOBE_VERSION;
   report["abnormal_terminations"] = state.abnormal;
+  if (growOnMiss) {
+    report["model_selection"] = gGrowth.selection;
+    report["model_selection"]["rounds"] = gGrowth.rounds;
+  }
+  if (targetSe > 0) report["target_met"] = metrics::seRatioPercent(sums) <= targetSe;
   if (state.abnormal > 0)
     log::info("fit: " + std::to_string(state.abnormal) +
               " L-BFGS-B solves ended abnormally (no decrease along the search direction); "
@@ -549,11 +677,36 @@ int cmdFit(int argc, char** argv) {
                  lastSe);
     return 1;
   }
+  if (growOnMiss && !report["target_met"].get<bool>() && s.lobes < gGrowth.maxLobes && h.enabled &&
+      !hitTimeLimit) {
+    const int next = std::min(gGrowth.maxLobes, std::max(s.lobes + 1, (s.lobes * 3 + 1) / 2));
+    std::printf("SE %.4f%% misses the target of %g%% with J = %d: growing to J = %d\n",
+                report["se_ratio_percent"].get<double>(), targetSe, s.lobes, next);
+    std::fflush(stdout);
+    gGrowth.active = true;
+    gGrowth.secondsBefore += state.seconds;
+    gGrowth.rounds.push_back({{"lobes", s.lobes},
+                              {"se_ratio_percent", report["se_ratio_percent"]},
+                              {"seconds", state.seconds}});
+    std::vector<std::string> args = growthArguments(argc, argv, output, s, next);
+    std::vector<char*> ptrs;
+    for (std::string& arg : args) ptrs.push_back(arg.data());
+    ptrs.push_back(nullptr);
+    return cmdFit(int(args.size()), ptrs.data());
+  }
+  if (targetSe > 0 && !report["target_met"].get<bool>()) {
+    std::fprintf(stderr,
+                 "lobe: fit: the target SE ratio of %g%% was not met: %.4f%% with J = %d, Np = %d, "
+                 "%s (limits: --max-lobes, --max-variates); the project was saved\n",
+                 targetSe, report["se_ratio_percent"].get<double>(), s.lobes, s.variates,
+                 toString(s.parameterization).c_str());
+    return 1;
+  }
   return 0;
 }
 
 int cmdEval(int argc, char** argv) {
-  Args a(argc, argv, 2, {"--json"}, {"--against", "--baseline", "--bytes"});
+  Args a(argc, argv, 2, {"--json"}, {"--against", "--baseline", "--bytes", "--backend"});
   const std::string path = a.onlyPositional("PROJECT");
   const Project project = loadProject(path);
   const std::string input = a.get("--against", project.input);
@@ -566,7 +719,10 @@ int cmdEval(int argc, char** argv) {
   const auto [lo, hi] = finest.valueRange();
   const double inputMax = std::max(std::abs(double(lo)), std::abs(double(hi)));
   const ParameterLayout L = project.settings.layout();
-  CpuGradientBackend backend;
+  std::string glRenderer;
+  const std::unique_ptr<GradientBackend> backendOwner =
+      makeBackend("eval", a.get("--backend", "cpu"), glRenderer);
+  GradientBackend& backend = *backendOwner;
   const metrics::ErrorSums sums = levelErrorSums(
       finest, project.settings, quantiseToHalf(L, project.params), backend, inputMax);
   const std::size_t bytesParams = metrics::parameterBytes(finest.texelCount(), L.J, L.Np);
@@ -613,15 +769,50 @@ int cmdEval(int argc, char** argv) {
   r["seed"] = project.settings.seed;
   r["version"] = LOBE_VERSION;
   if (a.has("--baseline")) {
-    if (a.get("--baseline") != "pca") throw InputError("eval: --baseline supports pca");
+    // "pca", "tensor" or "pca,tensor": each at the fit's bytes (or --bytes), measured alike.
+    const std::string list = a.get("--baseline");
+    std::vector<std::string> methods;
+    for (std::size_t pos = 0; pos <= list.size();) {
+      const std::size_t comma = std::min(list.find(',', pos), list.size());
+      methods.push_back(list.substr(pos, comma - pos));
+      if (methods.back() != "pca" && methods.back() != "tensor")
+        throw InputError("eval: --baseline takes pca, tensor or pca,tensor, got '" + list + "'");
+      pos = comma + 1;
+    }
     const Btf btf = finest.load();
     const std::size_t bytes = a.has("--bytes") ? std::size_t(a.integer("--bytes", 0, 1, 1L << 50))
                                                : r["bytes_params"].get<std::size_t>();
-    const int C = baseline::pcaComponentsForBytes(btf.texelCount(), btf.pairCount(), bytes);
-    const baseline::PcaResult pca = baseline::evaluatePca(btf, C);
-    r["baseline"] = {{"method", "pca"},       {"components", pca.components},
-                     {"bytes", pca.bytes},    {"se_ratio_percent", pca.seRatioPercent},
-                     {"psnr_db", pca.psnrDb}, {"compression_ratio", pca.compressionRatio}};
+    json baselines = json::array();
+    for (const std::string& method : methods) {
+      const auto start = std::chrono::steady_clock::now();
+      json b;
+      if (method == "pca") {
+        const int C = baseline::pcaComponentsForBytes(btf.texelCount(), btf.pairCount(), bytes);
+        const baseline::PcaResult pca = baseline::evaluatePca(btf, C);
+        b = {{"method", "pca"},       {"components", pca.components},
+             {"bytes", pca.bytes},    {"se_ratio_percent", pca.seRatioPercent},
+             {"psnr_db", pca.psnrDb}, {"compression_ratio", pca.compressionRatio}};
+      } else {
+        const baseline::TensorResult t = baseline::evaluateTensorForBytes(btf, bytes);
+        b = {{"method", "tensor"},
+             {"ranks",
+              {{"views", t.ranks.view},
+               {"lights", t.ranks.light},
+               {"colours", t.ranks.colour},
+               {"texels", t.ranks.texel}}},
+             {"bytes", t.bytes},
+             {"se_ratio_percent", t.seRatioPercent},
+             {"psnr_db", t.psnrDb},
+             {"compression_ratio", t.compressionRatio}};
+      }
+      b["budget_bytes"] = bytes;
+      b["seconds"] =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      b["fit_seconds"] = b["seconds"];  // makes the entry a one-point report for `lobe report`
+      baselines.push_back(b);
+    }
+    r["baseline"] = baselines.front();  // the first one, the key's meaning before `baselines`
+    r["baselines"] = baselines;
   }
   if (a.has("--json")) {
     std::printf("%s\n", r.dump(2).c_str());
@@ -632,10 +823,18 @@ int cmdEval(int argc, char** argv) {
     for (const auto& l : levels)
       std::printf("  level %d (%dx%d): SE ratio %.4f%%\n", l.value("level", 0), l.value("width", 0),
                   l.value("height", 0), l.value("se_ratio_percent", 0.0));
-    if (r.contains("baseline"))
-      std::printf("PCA (%d components, %zu bytes): SE ratio %.4f%%\n",
-                  r["baseline"]["components"].get<int>(), r["baseline"]["bytes"].get<std::size_t>(),
-                  r["baseline"]["se_ratio_percent"].get<double>());
+    for (const json& b : r.value("baselines", json::array())) {
+      const std::string what =
+          b["method"] == "pca"
+              ? "PCA (" + std::to_string(b["components"].get<int>()) + " components"
+              : "Tucker (ranks " + std::to_string(b["ranks"]["views"].get<int>()) + "x" +
+                    std::to_string(b["ranks"]["lights"].get<int>()) + "x" +
+                    std::to_string(b["ranks"]["colours"].get<int>()) + "x" +
+                    std::to_string(b["ranks"]["texels"].get<int>());
+      std::printf("%s, %zu bytes): SE ratio %.4f%%  compression %.1f:1  %.1f s\n", what.c_str(),
+                  b["bytes"].get<std::size_t>(), b["se_ratio_percent"].get<double>(),
+                  b["compression_ratio"].get<double>(), b["seconds"].get<double>());
+    }
   }
   return 0;
 }
@@ -654,6 +853,8 @@ int run(int argc, char** argv) {
     if (cmd == "slice") return cmdSlice(argc, argv);
     if (cmd == "fit") return cmdFit(argc, argv);
     if (cmd == "eval") return cmdEval(argc, argv);
+    if (cmd == "report") return cmdReport(argc, argv);
+    if (cmd == "render") return cmdRender(argc, argv);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::fputs(kUsage, stdout);
       return 0;

@@ -73,6 +73,9 @@ void GLAPIENTRY debugMessage(GLenum, GLenum type, GLuint id, GLenum severity, GL
 GlContext::~GlContext() = default;
 
 std::unique_ptr<GlContext> GlContext::createHeadless(bool debug) {
+  // LOBE_GL_DISABLE=1 behaves like a machine without GL (tests of the CLI's fallback).
+  if (const char* env = std::getenv("LOBE_GL_DISABLE"); env && *env && std::string(env) != "0")
+    throw GpuUnavailable("disabled by LOBE_GL_DISABLE");
   if (const char* env = std::getenv("LOBE_GL_DEBUG"); env && *env && std::string(env) != "0")
     debug = true;
   const std::vector<std::pair<EGLDisplay, std::string>> displays = candidateDisplays();

@@ -93,7 +93,7 @@ TEST_F(CliStability, BadFlagsExitWithTwoAndOneLine) {
   for (const std::string args :
        {"fit @default:2 -o x.lobe --lobes 0", "fit @default:2 -o x.lobe --bogus",
         "fit @default:2 -o x.lobe --param sideways", "fit @default:2", "frobnicate",
-        "fit @nosuchmaterial -o x.lobe", "fit @default:2 -o x.lobe --backend gl --lobes 2"}) {
+        "fit @nosuchmaterial -o x.lobe", "fit @default:2 -o x.lobe --backend vulkan --lobes 2"}) {
     const Result r = runLobe(args);
     EXPECT_EQ(r.code, 2) << args;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
@@ -230,6 +230,40 @@ TEST_F(CliStability, TimeLimitAndTargetStopTheFit) {
   const auto rep = nlohmann::json::parse(in);
   EXPECT_EQ(rep.at("stopped"), "target-se");
   EXPECT_LE(rep.at("se_ratio_percent").get<double>(), 60.0 * 1.05);
+}
+
+// --target-se without --lobes: trial fits choose J, Np and the parameterization
+// (fit/ModelSelection.h), J grows on the real fit until the target is met, and a
+// target out of reach is said to be so, naming the limits, before any fitting.
+TEST_F(CliStability, TargetSeChoosesTheModelOrSaysItCannot) {
+  const std::string common = " --fine-iterations 10 --joint-iterations 30";
+  Result r = runLobe("fit @default:8 -o " + path("a.lobe") + common +
+                     " --target-se 25 --max-lobes 8 --report " + path("a.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::ifstream in(path("a.json"));
+  const auto rep = nlohmann::json::parse(in);
+  EXPECT_TRUE(rep.at("target_met").get<bool>());
+  EXPECT_LE(rep.at("se_ratio_percent").get<double>(), 25.0);
+  const auto& sel = rep.at("model_selection");
+  EXPECT_TRUE(sel.at("trials_met_target").get<bool>());
+  EXPECT_FALSE(sel.at("trials").empty());
+  // The project holds what was chosen (or grown to), within the limits.
+  const lobe::Project p = lobe::loadProject(path("a.lobe"));
+  EXPECT_EQ(p.settings.lobes, rep.at("lobes").get<int>());
+  EXPECT_LE(p.settings.lobes, 8);
+
+  r = runLobe("fit @default:8 -o " + path("b.lobe") + common +
+              " --target-se 0.001 --max-lobes 2 --max-variates 3 --report " + path("b.json"));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("cannot be met within --max-lobes 2 and --max-variates 3"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(fs::exists(path("b.lobe")));
+  std::ifstream bin(path("b.json"));
+  const auto b = nlohmann::json::parse(bin);
+  EXPECT_FALSE(b.at("target_met").get<bool>());
+  EXPECT_LE(b.at("model_selection").at("lobes").get<int>(), 2);
 }
 
 }  // namespace

@@ -1,0 +1,630 @@
+#include "lobe/metrics/ErrorTimePlot.h"
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "lobe/util/Error.h"
+#include "lobe/util/Log.h"
+
+namespace lobe::metrics {
+namespace {
+
+using nlohmann::json;
+
+// Curves whose durations differ this much (longest / shortest) get a log time axis: on a linear
+// one the shortest run would be squeezed into the first 3 % of the width.
+constexpr double kLogTimeSpan = 30.0;
+// A log time axis starts this factor below the shortest run; samples before that (a trace's
+// first one is at t ~ 0) sit on the axis' left edge instead of adding empty decades.
+constexpr double kLogTimeLead = 100.0;
+
+std::string format(const char* spec, double value) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, spec, value);
+  return buf;
+}
+
+// Tick labels: up to 6 significant digits, no trailing zeros ("0.3", "1000", "1e-05").
+std::string tickLabel(double value) {
+  return format("%.6g", value);
+}
+
+std::string escapeXml(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+// 1, 2 or 5 times a power of ten, the smallest not below `raw` (Heckbert's nice numbers).
+double niceStep(double raw) {
+  const double decade = std::pow(10.0, std::floor(std::log10(raw)));
+  const double f = raw / decade;
+  return (f <= 1.0 ? 1.0 : f <= 2.0 ? 2.0 : f <= 5.0 ? 5.0 : 10.0) * decade;
+}
+
+PlotAxis linearAxis(std::string title, double lo, double hi) {
+  PlotAxis axis;
+  axis.title = std::move(title);
+  lo = std::min(lo, 0.0);  // times start at 0: the axis shows the whole run
+  if (!(hi > lo)) hi = lo + 1.0;
+  const double step = niceStep((hi - lo) / 5.0);
+  // The 1e-9 steps absorb rounding in the divisions, so a maximum on a tick is not pushed a
+  // whole step further.
+  axis.lo = std::floor(lo / step + 1e-9) * step;
+  axis.hi = std::ceil(hi / step - 1e-9) * step;
+  for (int k = 0;; ++k) {
+    double v = axis.lo + k * step;
+    if (v > axis.hi + 1e-9 * step) break;
+    if (std::fabs(v) < 1e-9 * step) v = 0.0;  // print "0", not "-1.4e-17"
+    axis.ticks.push_back({v, tickLabel(v)});
+  }
+  return axis;
+}
+
+// Decades from 10^floor(log10 lo) to 10^ceil(log10 hi), each labelled, with unlabelled ticks at
+// 2..9 times each decade; a single decade also labels 2 and 5, so the axis is not bare.
+PlotAxis logAxis(std::string title, double lo, double hi) {
+  PlotAxis axis;
+  axis.title = std::move(title);
+  axis.logarithmic = true;
+  // The 1e-12 keeps exact powers of ten (log10 rounds them to integers) from adding a decade.
+  const int a = int(std::floor(std::log10(lo) + 1e-12));
+  int b = int(std::ceil(std::log10(hi) - 1e-12));
+  if (b <= a) b = a + 1;
+  axis.lo = std::pow(10.0, a);
+  axis.hi = std::pow(10.0, b);
+  for (int e = a; e <= b; ++e) {
+    const double decade = std::pow(10.0, e);
+    axis.ticks.push_back({decade, tickLabel(decade)});
+    if (e == b) break;
+    for (int m = 2; m <= 9; ++m)
+      axis.ticks.push_back(
+          {m * decade, (b - a == 1 && (m == 2 || m == 5)) ? tickLabel(m * decade) : ""});
+  }
+  return axis;
+}
+
+double numberAt(const json& object, const std::string& key, const std::string& file,
+                const std::string& name) {
+  const json& v = object.at(key);
+  if (!v.is_number())
+    throw lobe::InputError(file + ": '" + name + "' is not a number (" + v.dump() + ")");
+  const double x = v.get<double>();
+  if (!std::isfinite(x)) throw lobe::InputError(file + ": '" + name + "' is not finite");
+  return x;
+}
+
+void requirePositiveSe(double se, const std::string& file, const std::string& name) {
+  if (!(se > 0.0))
+    throw lobe::InputError(file + ": '" + name + "' is " + tickLabel(se) +
+                           ", but the error axis is logarithmic and needs values > 0");
+}
+
+void requireTime(double t, const std::string& file, const std::string& name) {
+  if (t < 0.0) throw lobe::InputError(file + ": '" + name + "' is negative (" + tickLabel(t) + ")");
+}
+
+// "opt.json J=8 Np=3 optimized cpu" for a fit, "pca.json pca" for a baseline point.
+std::string defaultLabel(const json& report, const std::string& file) {
+  std::string name = file.substr(0, file.find("#/"));
+  name = std::filesystem::path(name).filename().string();
+  auto add = [&](const char* key, const std::string& prefix) {
+    if (!report.contains(key)) return;
+    const json& v = report[key];
+    name += " " + prefix + (v.is_string() ? v.get<std::string>() : v.dump());
+  };
+  add("method", "");
+  add("lobes", "J=");
+  add("variates", "Np=");
+  add("parameterization", "");
+  add("backend", "");
+  return name;
+}
+
+// The first font OpenImageIO can load: DejaVu Sans by path (Debian's fonts-dejavu-core), then by
+// name through OIIO's font search, then OIIO's own default. None: the PNG has no text.
+const std::optional<std::string>& plotFont() {
+  static const std::optional<std::string> font = []() -> std::optional<std::string> {
+    for (const char* candidate :
+         {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "DejaVuSans", "DejaVuSans.ttf", ""})
+      if (OIIO::ImageBufAlgo::text_size("0", 16, candidate).defined()) return candidate;
+    lobe::log::warning(
+        "report: no TrueType font found (install fonts-dejavu-core); the PNG has no text");
+    return std::nullopt;
+  }();
+  return font;
+}
+
+}  // namespace
+
+double PlotAxis::fraction(double value) const {
+  if (logarithmic) {
+    if (!(value > 0.0)) return 0.0;
+    return (std::log10(value) - std::log10(lo)) / (std::log10(hi) - std::log10(lo));
+  }
+  return (value - lo) / (hi - lo);
+}
+
+double ErrorTimePlot::Frame::x(double t) const {
+  return left + std::clamp(time.fraction(t), 0.0, 1.0) * (right - left);
+}
+
+double ErrorTimePlot::Frame::y(double se) const {
+  return bottom - std::clamp(error.fraction(se), 0.0, 1.0) * (bottom - top);
+}
+
+PlotRun ErrorTimePlot::runFromReport(const json& report, const std::string& file) {
+  if (!report.is_object()) throw lobe::InputError(file + ": a report must be a JSON object");
+  PlotRun run;
+  run.file = file;
+  if (report.contains("trace")) {
+    const json& trace = report["trace"];
+    if (!trace.is_array()) throw lobe::InputError(file + ": 'trace' is not a list");
+    if (trace.empty()) throw lobe::InputError(file + ": 'trace' is empty");
+    // A hierarchical fit's trace runs through its levels, each with its own data (the
+    // coarse levels' errors are of averaged texels). Only the finest level's error is
+    // the error of the result, so the curve is that level's samples: it starts when
+    // the finest level does, which charges the coarse levels' time to it.
+    int finest = -1;
+    for (const json& sample : trace)
+      if (sample.is_object() && sample.contains("level") && sample["level"].is_number_integer())
+        finest = std::max(finest, sample["level"].get<int>());
+    for (std::size_t i = 0; i < trace.size(); ++i) {
+      const std::string where = "trace[" + std::to_string(i) + "]";
+      const json& sample = trace[i];
+      if (finest >= 0 && sample.is_object() && sample.contains("level") &&
+          sample["level"].is_number_integer() && sample["level"].get<int>() != finest)
+        continue;
+      if (!sample.is_object() || !sample.contains("t") || !sample.contains("se_ratio_percent"))
+        throw lobe::InputError(file + ": '" + where + "' needs 't' and 'se_ratio_percent'");
+      PlotPoint p;
+      p.t = numberAt(sample, "t", file, where + ".t");
+      p.seRatioPercent = numberAt(sample, "se_ratio_percent", file, where + ".se_ratio_percent");
+      requireTime(p.t, file, where + ".t");
+      requirePositiveSe(p.seRatioPercent, file, where + ".se_ratio_percent");
+      run.curve.push_back(p);
+    }
+    run.seRatioPercent = report.contains("se_ratio_percent")
+                             ? numberAt(report, "se_ratio_percent", file, "se_ratio_percent")
+                             : run.curve.back().seRatioPercent;
+    run.seconds = report.contains("fit_seconds")
+                      ? numberAt(report, "fit_seconds", file, "fit_seconds")
+                      : run.curve.back().t;
+  } else if (report.contains("se_ratio_percent")) {
+    if (!report.contains("fit_seconds"))
+      throw lobe::InputError(file + ": has 'se_ratio_percent' but no 'fit_seconds' (a report " +
+                             "without 'trace' is one point and needs both)");
+    run.isPoint = true;
+    run.seRatioPercent = numberAt(report, "se_ratio_percent", file, "se_ratio_percent");
+    run.seconds = numberAt(report, "fit_seconds", file, "fit_seconds");
+    requirePositiveSe(run.seRatioPercent, file, "se_ratio_percent");
+    requireTime(run.seconds, file, "fit_seconds");
+    run.curve = {{run.seconds, run.seRatioPercent}};
+  } else {
+    throw lobe::InputError(file + ": has neither 'trace' nor 'se_ratio_percent'");
+  }
+  if (report.contains("compression_ratio")) {
+    const double r = numberAt(report, "compression_ratio", file, "compression_ratio");
+    if (r > 0.0) run.compressionRatio = r;  // 0 means "undefined" (Metrics.h)
+  }
+  run.label = defaultLabel(report, file);
+  return run;
+}
+
+ErrorTimePlot ErrorTimePlot::fromFiles(const std::vector<std::string>& paths,
+                                       const std::vector<std::string>& labels,
+                                       const std::string& title) {
+  if (paths.empty()) throw lobe::InputError("report: no report files given");
+  if (!labels.empty() && labels.size() != paths.size())
+    throw lobe::InputError("report: --labels gives " + std::to_string(labels.size()) +
+                           " labels for " + std::to_string(paths.size()) + " reports");
+  std::vector<PlotRun> runs;
+  for (const std::string& path : paths) {
+    // "FILE#/pointer" selects a member, unless a file of that very name exists.
+    std::string file = path, pointer;
+    const std::size_t hash = path.find("#/");
+    if (hash != std::string::npos && !std::filesystem::exists(path)) {
+      file = path.substr(0, hash);
+      pointer = path.substr(hash + 1);
+    }
+    std::ifstream in(file);
+    if (!in || std::filesystem::is_directory(file))
+      throw lobe::InputError(file + ": cannot open report");
+    json report;
+    try {
+      report = json::parse(in);
+    } catch (const json::exception& e) {
+      throw lobe::InputError(file + ": not JSON (" + e.what() + ")");
+    }
+    if (!pointer.empty()) {
+      try {
+        const json::json_pointer p(pointer);
+        if (!report.contains(p)) throw lobe::InputError(file + ": has no entry '" + pointer + "'");
+        report = json(report.at(p));
+      } catch (const json::exception& e) {
+        throw lobe::InputError(file + ": '" + pointer + "' is not a JSON pointer (" + e.what() +
+                               ")");
+      }
+    }
+    runs.push_back(runFromReport(report, path));
+    if (!labels.empty()) runs.back().label = labels[runs.size() - 1];
+  }
+  return ErrorTimePlot(std::move(runs), title);
+}
+
+ErrorTimePlot::ErrorTimePlot(std::vector<PlotRun> runs, std::string title)
+    : runs_(std::move(runs)), title_(std::move(title)) {
+  const double inf = std::numeric_limits<double>::infinity();
+  double tMinPositive = inf, tMax = 0.0, eMin = inf, eMax = 0.0;
+  double shortest = inf, longest = 0.0;  // curve durations
+  int curves = 0;
+  for (const PlotRun& run : runs_) {
+    double duration = 0.0;
+    for (const PlotPoint& p : run.curve) {
+      if (p.t > 0.0) tMinPositive = std::min(tMinPositive, p.t);
+      tMax = std::max(tMax, p.t);
+      duration = std::max(duration, p.t);
+      eMin = std::min(eMin, p.seRatioPercent);
+      eMax = std::max(eMax, p.seRatioPercent);
+    }
+    if (run.isPoint) continue;
+    ++curves;
+    shortest = std::min(shortest, duration);
+    longest = std::max(longest, duration);
+  }
+  if (!(eMin > 0.0)) eMin = eMax = 1.0;  // no runs: an empty frame, 1..10 %
+  const std::string timeTitle = "wall time (s)", errorTitle = "SE ratio (%)";
+  if (curves >= 2 && shortest > 0.0 && longest >= kLogTimeSpan * shortest)
+    time_ = logAxis(timeTitle, std::max(tMinPositive, shortest / kLogTimeLead), tMax);
+  else
+    time_ = linearAxis(timeTitle, 0.0, tMax);
+  error_ = logAxis(errorTitle, eMin, eMax);
+}
+
+std::string ErrorTimePlot::legendText(std::size_t i) const {
+  const PlotRun& run = runs_.at(i);
+  // Three significant digits, trailing zeros kept: "14.2 %", "4.49 %", "0.592 %".
+  const double se = run.seRatioPercent;
+  const char* seSpec = se >= 100.0 ? "%.0f" : se >= 10.0 ? "%.1f" : se >= 1.0 ? "%.2f" : "%.3g";
+  std::string text = run.label + ":  SE " + format(seSpec, se) + " %, " +
+                     format(run.seconds < 10.0 ? "%.2f" : "%.1f", run.seconds) + " s";
+  if (run.compressionRatio)
+    text +=
+        ", " + format(*run.compressionRatio < 10.0 ? "%.1f" : "%.0f", *run.compressionRatio) + ":1";
+  return text;
+}
+
+std::array<float, 3> ErrorTimePlot::colour(std::size_t i) {
+  // Matplotlib's "tab10": ten colours that stay distinct for most colour-vision deficiencies.
+  static constexpr std::array<std::array<int, 3>, 10> kPalette = {{{31, 119, 180},
+                                                                   {255, 127, 14},
+                                                                   {44, 160, 44},
+                                                                   {214, 39, 40},
+                                                                   {148, 103, 189},
+                                                                   {140, 86, 75},
+                                                                   {227, 119, 194},
+                                                                   {127, 127, 127},
+                                                                   {188, 189, 34},
+                                                                   {23, 190, 207}}};
+  const auto& c = kPalette[i % kPalette.size()];
+  return {c[0] / 255.0f, c[1] / 255.0f, c[2] / 255.0f};
+}
+
+std::string ErrorTimePlot::colourHex(std::size_t i) {
+  const std::array<float, 3> c = colour(i);
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "#%02x%02x%02x", int(std::lround(c[0] * 255)),
+                int(std::lround(c[1] * 255)), int(std::lround(c[2] * 255)));
+  return buf;
+}
+
+ErrorTimePlot::Frame ErrorTimePlot::frame(int width, int height) const {
+  Frame f;
+  f.width = width;
+  f.height = height;
+  f.time = time_;
+  f.error = error_;
+  // Text scales with the image: 600 px tall gives 15 px, the size of a figure in a paper.
+  f.fontSize = std::clamp(height / 40.0, 9.0, 20.0);
+  f.legendLineHeight = 1.5 * f.fontSize;
+  const double legendHeight = double(runs_.size()) * f.legendLineHeight + 0.5 * f.fontSize;
+  f.left = 6.0 * f.fontSize;  // error tick labels and the rotated axis title
+  f.right = width - 2.0 * f.fontSize;
+  f.top = (title_.empty() ? 1.5 : 3.0) * f.fontSize;
+  f.bottom = height - legendHeight - 3.5 * f.fontSize;  // time tick labels and axis title
+  // A frame that would invert on a tiny image keeps a minimal plot area instead.
+  f.right = std::max(f.right, f.left + 10.0);
+  f.bottom = std::max(f.bottom, f.top + 10.0);
+  f.legendTop = f.bottom + 3.5 * f.fontSize;
+  return f;
+}
+
+std::string ErrorTimePlot::svg(int width, int height) const {
+  const Frame f = frame(width, height);
+  const double fs = f.fontSize;
+  std::ostringstream o;
+  o.setf(std::ios::fixed);
+  o.precision(2);
+  o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+    << "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" << width
+    << "\" height=\"" << height << "\" viewBox=\"0 0 " << width << " " << height
+    << "\" font-family=\"DejaVu Sans, Verdana, sans-serif\" font-size=\"" << fs << "\">\n";
+  o << "<rect x=\"0\" y=\"0\" width=\"" << width << "\" height=\"" << height
+    << "\" fill=\"#ffffff\"/>\n";
+  if (!title_.empty())
+    o << "<text class=\"title\" x=\"" << width / 2.0 << "\" y=\"" << f.top - fs
+      << "\" text-anchor=\"middle\" font-size=\"" << 1.25 * fs << "\" font-weight=\"bold\">"
+      << escapeXml(title_) << "</text>\n";
+
+  // Grid and ticks: major (labelled) ticks get a grid line, minor ones a short mark.
+  o << "<g class=\"grid\" stroke=\"#e0e0e0\" stroke-width=\"1\">\n";
+  for (const PlotTick& t : f.time.ticks)
+    o << "<line x1=\"" << f.x(t.value) << "\" y1=\"" << f.top << "\" x2=\"" << f.x(t.value)
+      << "\" y2=\"" << f.bottom << "\"/>\n";
+  for (const PlotTick& t : f.error.ticks)
+    if (!t.label.empty())
+      o << "<line x1=\"" << f.left << "\" y1=\"" << f.y(t.value) << "\" x2=\"" << f.right
+        << "\" y2=\"" << f.y(t.value) << "\"/>\n";
+  o << "</g>\n<g class=\"ticks\" stroke=\"#000000\" stroke-width=\"1\">\n";
+  for (const PlotTick& t : f.time.ticks)
+    o << "<line x1=\"" << f.x(t.value) << "\" y1=\"" << f.bottom << "\" x2=\"" << f.x(t.value)
+      << "\" y2=\"" << f.bottom + (t.label.empty() ? 0.25 : 0.5) * fs << "\"/>\n";
+  for (const PlotTick& t : f.error.ticks)
+    o << "<line x1=\"" << f.left - (t.label.empty() ? 0.25 : 0.5) * fs << "\" y1=\"" << f.y(t.value)
+      << "\" x2=\"" << f.left << "\" y2=\"" << f.y(t.value) << "\"/>\n";
+  o << "</g>\n<g class=\"tick-labels\" fill=\"#000000\">\n";
+  for (const PlotTick& t : f.time.ticks)
+    if (!t.label.empty())
+      o << "<text x=\"" << f.x(t.value) << "\" y=\"" << f.bottom + 1.6 * fs
+        << "\" text-anchor=\"middle\">" << escapeXml(t.label) << "</text>\n";
+  for (const PlotTick& t : f.error.ticks)
+    if (!t.label.empty())
+      o << "<text x=\"" << f.left - 0.8 * fs << "\" y=\"" << f.y(t.value) + 0.35 * fs
+        << "\" text-anchor=\"end\">" << escapeXml(t.label) << "</text>\n";
+  o << "</g>\n";
+  o << "<text class=\"axis-title\" x=\"" << (f.left + f.right) / 2 << "\" y=\""
+    << f.bottom + 3.0 * fs << "\" text-anchor=\"middle\">" << escapeXml(f.time.title)
+    << "</text>\n";
+  o << "<text class=\"axis-title\" transform=\"translate(" << 1.4 * fs << " "
+    << (f.top + f.bottom) / 2 << ") rotate(-90)\" text-anchor=\"middle\">"
+    << escapeXml(f.error.title) << "</text>\n";
+  o << "<rect class=\"frame\" x=\"" << f.left << "\" y=\"" << f.top << "\" width=\""
+    << f.right - f.left << "\" height=\"" << f.bottom - f.top
+    << "\" fill=\"none\" stroke=\"#000000\"/>\n";
+
+  // Curves and markers, clipped to the plot area.
+  o << "<clipPath id=\"plot-area\"><rect x=\"" << f.left << "\" y=\"" << f.top << "\" width=\""
+    << f.right - f.left << "\" height=\"" << f.bottom - f.top << "\"/></clipPath>\n";
+  o << "<g class=\"runs\" clip-path=\"url(#plot-area)\">\n";
+  const double marker = 0.4 * fs;  // half the side of a point run's square
+  for (std::size_t i = 0; i < runs_.size(); ++i) {
+    const PlotRun& run = runs_[i];
+    if (run.isPoint) {
+      const PlotPoint& p = run.curve.front();
+      o << "<rect x=\"" << f.x(p.t) - marker << "\" y=\"" << f.y(p.seRatioPercent) - marker
+        << "\" width=\"" << 2 * marker << "\" height=\"" << 2 * marker << "\" fill=\""
+        << colourHex(i) << "\" stroke=\"#000000\"/>\n";
+      continue;
+    }
+    o << "<polyline fill=\"none\" stroke=\"" << colourHex(i)
+      << "\" stroke-width=\"1.8\" stroke-linejoin=\"round\" points=\"";
+    for (std::size_t k = 0; k < run.curve.size(); ++k)
+      o << (k ? " " : "") << f.x(run.curve[k].t) << "," << f.y(run.curve[k].seRatioPercent);
+    o << "\"/>\n";
+  }
+  o << "</g>\n";
+
+  // Legend: a sample of each run's line or marker, then its label and final figures.
+  o << "<g class=\"legend\">\n";
+  for (std::size_t i = 0; i < runs_.size(); ++i) {
+    const double y = f.legendTop + (double(i) + 0.5) * f.legendLineHeight;
+    if (runs_[i].isPoint)
+      o << "<rect x=\"" << f.left + 1.25 * fs - marker << "\" y=\"" << y - marker << "\" width=\""
+        << 2 * marker << "\" height=\"" << 2 * marker << "\" fill=\"" << colourHex(i)
+        << "\" stroke=\"#000000\"/>\n";
+    else
+      o << "<line x1=\"" << f.left << "\" y1=\"" << y << "\" x2=\"" << f.left + 2.5 * fs
+        << "\" y2=\"" << y << "\" stroke=\"" << colourHex(i) << "\" stroke-width=\"1.8\"/>\n";
+    o << "<text x=\"" << f.left + 3.2 * fs << "\" y=\"" << y + 0.35 * fs << "\">"
+      << escapeXml(legendText(i)) << "</text>\n";
+  }
+  o << "</g>\n</svg>\n";
+  return o.str();
+}
+
+namespace {
+
+// Draws into an RGB float canvas supersampled `scale` times; coordinates are the frame's pixels.
+class Canvas {
+ public:
+  Canvas(int width, int height, int scale)
+      : scale_(scale),
+        image_(OIIO::ImageSpec(width * scale, height * scale, 3, OIIO::TypeDesc::FLOAT)) {
+    OIIO::ImageBufAlgo::fill(image_, {1.0f, 1.0f, 1.0f});
+  }
+
+  // A line `thickness` final pixels wide, as parallel one-pixel lines of the supersampled image.
+  void line(double x0, double y0, double x1, double y1, const std::array<float, 3>& c,
+            double thickness, OIIO::ROI clip = {}) {
+    const int half = std::max(0, int(std::lround(thickness * scale_ / 2.0)) - 1);
+    const bool steep = std::fabs(y1 - y0) > std::fabs(x1 - x0);
+    for (int d = -half; d <= half; ++d) {
+      const int dx = steep ? d : 0, dy = steep ? 0 : d;
+      OIIO::ImageBufAlgo::render_line(image_, px(x0) + dx, px(y0) + dy, px(x1) + dx, px(y1) + dy, c,
+                                      false, clip);
+    }
+  }
+
+  void box(double x0, double y0, double x1, double y1, const std::array<float, 3>& c, bool fill) {
+    OIIO::ImageBufAlgo::render_box(image_, px(x0), px(y0), px(x1), px(y1), c, fill);
+  }
+
+  OIIO::ROI clip(double x0, double y0, double x1, double y1) const {
+    return OIIO::ROI(px(x0), px(x1) + 1, px(y0), px(y1) + 1, 0, 1, 0, 3);
+  }
+
+  void text(double x, double y, const std::string& s, double size,
+            OIIO::ImageBufAlgo::TextAlignX ax, OIIO::ImageBufAlgo::TextAlignY ay) {
+    const auto& font = plotFont();
+    if (!font || s.empty()) return;
+    const std::array<float, 3> black = {0.0f, 0.0f, 0.0f};
+    OIIO::ImageBufAlgo::render_text(image_, px(x), px(y), s, int(std::lround(size * scale_)), *font,
+                                    black, ax, ay);
+  }
+
+  // Text reading bottom to top, centred on (x, y): drawn upright on its own white image, turned
+  // a quarter counter-clockwise, and pasted.
+  void verticalText(double x, double y, const std::string& s, double size) {
+    const auto& font = plotFont();
+    if (!font || s.empty()) return;
+    const int pixels = int(std::lround(size * scale_));
+    const OIIO::ROI extent = OIIO::ImageBufAlgo::text_size(s, pixels, *font);
+    if (!extent.defined()) return;
+    const int pad = pixels / 4;
+    OIIO::ImageBuf upright(OIIO::ImageSpec(extent.width() + 2 * pad, extent.height() + 2 * pad, 3,
+                                           OIIO::TypeDesc::FLOAT));
+    OIIO::ImageBufAlgo::fill(upright, {1.0f, 1.0f, 1.0f});
+    const std::array<float, 3> black = {0.0f, 0.0f, 0.0f};
+    OIIO::ImageBufAlgo::render_text(upright, pad - extent.xbegin, pad - extent.ybegin, s, pixels,
+                                    *font, black);
+    OIIO::ImageBuf turned = OIIO::ImageBufAlgo::rotate270(upright);
+    turned.set_origin(0, 0);
+    const int w = turned.spec().width, h = turned.spec().height;
+    OIIO::ImageBufAlgo::paste(image_, px(x) - w / 2, px(y) - h / 2, 0, 0, turned);
+  }
+
+  // Filtered down to the final size (the supersampling is the anti-aliasing) and written as
+  // 8-bit sRGB: the colours are display values already.
+  void write(const std::string& path, int width, int height) const {
+    OIIO::ImageBuf out =
+        OIIO::ImageBufAlgo::resize(image_, "", 0.0f, OIIO::ROI(0, width, 0, height, 0, 1, 0, 3));
+    // The resampling filter rings slightly past [0, 1] at hard edges.
+    out = OIIO::ImageBufAlgo::clamp(out, 0.0f, 1.0f);
+    out.set_write_format(OIIO::TypeDesc::UINT8);
+    if (out.has_error() || !out.write(path))
+      throw lobe::WorkError(path + ": cannot write PNG (" + out.geterror() + ")");
+  }
+
+ private:
+  int px(double v) const { return int(std::lround(v * scale_)); }
+  int scale_;
+  OIIO::ImageBuf image_;
+};
+
+}  // namespace
+
+void ErrorTimePlot::writePng(const std::string& path, int width, int height) const {
+  using AlignX = OIIO::ImageBufAlgo::TextAlignX;
+  using AlignY = OIIO::ImageBufAlgo::TextAlignY;
+  // Two samples per pixel and direction smooth the lines and text well enough at under half the
+  // time of four (measured: 1.0 s against 2.3 s of CPU for a 960 x 600 plot).
+  constexpr int kSupersampling = 2;
+  const Frame f = frame(width, height);
+  const double fs = f.fontSize;
+  const std::array<float, 3> black = {0.0f, 0.0f, 0.0f}, grid = {0.88f, 0.88f, 0.88f};
+  Canvas canvas(width, height, kSupersampling);
+
+  for (const PlotTick& t : f.time.ticks)
+    canvas.line(f.x(t.value), f.top, f.x(t.value), f.bottom, grid, 1.0);
+  for (const PlotTick& t : f.error.ticks)
+    if (!t.label.empty()) canvas.line(f.left, f.y(t.value), f.right, f.y(t.value), grid, 1.0);
+  for (const PlotTick& t : f.time.ticks) {
+    canvas.line(f.x(t.value), f.bottom, f.x(t.value),
+                f.bottom + (t.label.empty() ? 0.25 : 0.5) * fs, black, 1.0);
+    if (!t.label.empty())
+      canvas.text(f.x(t.value), f.bottom + 1.6 * fs, t.label, fs, AlignX::Center, AlignY::Baseline);
+  }
+  for (const PlotTick& t : f.error.ticks) {
+    canvas.line(f.left - (t.label.empty() ? 0.25 : 0.5) * fs, f.y(t.value), f.left, f.y(t.value),
+                black, 1.0);
+    if (!t.label.empty())
+      canvas.text(f.left - 0.8 * fs, f.y(t.value) + 0.35 * fs, t.label, fs, AlignX::Right,
+                  AlignY::Baseline);
+  }
+  canvas.text((f.left + f.right) / 2, f.bottom + 3.0 * fs, f.time.title, fs, AlignX::Center,
+              AlignY::Baseline);
+  canvas.verticalText(1.0 * fs, (f.top + f.bottom) / 2, f.error.title, fs);
+  if (!title_.empty())
+    canvas.text(width / 2.0, f.top - fs, title_, 1.25 * fs, AlignX::Center, AlignY::Baseline);
+
+  const OIIO::ROI plotArea = canvas.clip(f.left, f.top, f.right, f.bottom);
+  const double marker = 0.4 * fs;
+  for (std::size_t i = 0; i < runs_.size(); ++i) {
+    const PlotRun& run = runs_[i];
+    if (run.isPoint) continue;  // markers go on top of every curve
+    for (std::size_t k = 1; k < run.curve.size(); ++k)
+      canvas.line(f.x(run.curve[k - 1].t), f.y(run.curve[k - 1].seRatioPercent),
+                  f.x(run.curve[k].t), f.y(run.curve[k].seRatioPercent), colour(i), 1.8, plotArea);
+    if (run.curve.size() == 1) {  // a one-sample trace is still visible
+      const double x = f.x(run.curve[0].t), y = f.y(run.curve[0].seRatioPercent);
+      canvas.box(x - 1, y - 1, x + 1, y + 1, colour(i), true);
+    }
+  }
+  for (std::size_t i = 0; i < runs_.size(); ++i) {
+    if (!runs_[i].isPoint) continue;
+    const double x = f.x(runs_[i].curve[0].t), y = f.y(runs_[i].curve[0].seRatioPercent);
+    canvas.box(x - marker, y - marker, x + marker, y + marker, colour(i), true);
+    canvas.box(x - marker, y - marker, x + marker, y + marker, black, false);
+  }
+  canvas.box(f.left, f.top, f.right, f.bottom, black, false);
+
+  for (std::size_t i = 0; i < runs_.size(); ++i) {
+    const double y = f.legendTop + (double(i) + 0.5) * f.legendLineHeight;
+    if (runs_[i].isPoint) {
+      const double x = f.left + 1.25 * fs;
+      canvas.box(x - marker, y - marker, x + marker, y + marker, colour(i), true);
+      canvas.box(x - marker, y - marker, x + marker, y + marker, black, false);
+    } else {
+      canvas.line(f.left, y, f.left + 2.5 * fs, y, colour(i), 1.8);
+    }
+    canvas.text(f.left + 3.2 * fs, y + 0.35 * fs, legendText(i), fs, AlignX::Left,
+                AlignY::Baseline);
+  }
+  canvas.write(path, width, height);
+}
+
+void ErrorTimePlot::write(const std::string& path, int width, int height) const {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  if (ext == ".svg") {
+    const std::string text = svg(width, height);
+    std::ofstream out(path);
+    if (!out || !(out << text) || !out.flush()) throw lobe::WorkError(path + ": cannot write SVG");
+  } else if (ext == ".png") {
+    writePng(path, width, height);
+  } else {
+    throw lobe::InputError(path + ": unknown plot format '" + ext + "' (use .svg or .png)");
+  }
+}
+
+}  // namespace lobe::metrics

@@ -1,0 +1,431 @@
+// The error-against-time plot of `lobe report`: the model built from report JSON (curves, final
+// figures, axes and ticks), the bad-input contract, and both writers checked on their output
+// (the SVG's elements and coordinates, the PNG's pixels along the curve).
+
+#include "lobe/metrics/ErrorTimePlot.h"
+
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "lobe/util/Error.h"
+
+namespace lobe::metrics {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+json fitReport(const std::vector<std::pair<double, double>>& trace) {
+  json j = {{"se_ratio_percent", 4.49},
+            {"fit_seconds", 171.9},
+            {"compression_ratio", 193.0},
+            {"lobes", 8},
+            {"variates", 3},
+            {"parameterization", "optimized"},
+            {"backend", "cpu"}};
+  j["trace"] = json::array();
+  for (const auto& [t, se] : trace) j["trace"].push_back({{"t", t}, {"se_ratio_percent", se}});
+  return j;
+}
+
+json pointReport(double seconds, double se) {
+  return {{"method", "pca"}, {"se_ratio_percent", se}, {"fit_seconds", seconds}};
+}
+
+// The message of the InputError that `f` throws, or "" when it throws none.
+template <typename F>
+std::string inputErrorOf(F f) {
+  try {
+    f();
+  } catch (const lobe::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// The values of every `name="..."` attribute of each <tag ...> element, in document order.
+std::vector<std::string> attributes(const std::string& xml, const std::string& tag,
+                                    const std::string& name) {
+  std::vector<std::string> values;
+  const std::regex element("<" + tag + "\\b[^>]*>");
+  const std::regex attribute("\\b" + name + "=\"([^\"]*)\"");
+  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), element);
+       it != std::sregex_iterator(); ++it) {
+    const std::string e = it->str();
+    std::smatch m;
+    if (std::regex_search(e, m, attribute)) values.push_back(m[1]);
+  }
+  return values;
+}
+
+// Every element is closed in order (XML's nesting rule); comments and the declaration aside.
+bool tagsBalance(const std::string& xml) {
+  std::vector<std::string> open;
+  const std::regex tag("<(/?)([a-zA-Z][a-zA-Z0-9:-]*)[^>]*?(/?)>");
+  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), tag); it != std::sregex_iterator();
+       ++it) {
+    const std::smatch& m = *it;
+    if (m[3] == "/") continue;  // self-closing
+    if (m[1] == "/") {
+      if (open.empty() || open.back() != m[2]) return false;
+      open.pop_back();
+    } else {
+      open.push_back(m[2]);
+    }
+  }
+  return open.empty();
+}
+
+std::vector<std::pair<double, double>> parsePoints(const std::string& points) {
+  std::vector<std::pair<double, double>> xy;
+  std::istringstream in(points);
+  std::string pair;
+  while (in >> pair) {
+    const auto comma = pair.find(',');
+    xy.emplace_back(std::stod(pair.substr(0, comma)), std::stod(pair.substr(comma + 1)));
+  }
+  return xy;
+}
+
+class ErrorTimePlotFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("lobe-plot-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string write(const std::string& name, const std::string& text) const {
+    const std::string p = (dir_ / name).string();
+    std::ofstream(p) << text;
+    return p;
+  }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+TEST(ErrorTimePlot, RunFromAFitReportKeepsTheTraceAndFinalFigures) {
+  const PlotRun run = ErrorTimePlot::runFromReport(
+      fitReport({{0.0, 100.0}, {0.5, 3.0}, {1.5, 9.0}, {171.0, 4.5}}), "/tmp/opt.json");
+  EXPECT_FALSE(run.isPoint);
+  ASSERT_EQ(run.curve.size(), 4u);
+  EXPECT_DOUBLE_EQ(run.curve[1].t, 0.5);
+  EXPECT_DOUBLE_EQ(run.curve[1].seRatioPercent, 3.0);
+  EXPECT_DOUBLE_EQ(run.seRatioPercent, 4.49);  // the top-level key, not the last sample
+  EXPECT_DOUBLE_EQ(run.seconds, 171.9);
+  ASSERT_TRUE(run.compressionRatio.has_value());
+  EXPECT_DOUBLE_EQ(*run.compressionRatio, 193.0);
+  EXPECT_EQ(run.label, "opt.json J=8 Np=3 optimized cpu");
+}
+
+TEST(ErrorTimePlot, FinalFiguresFallBackToTheLastSample) {
+  const PlotRun run = ErrorTimePlot::runFromReport(
+      {{"trace",
+        {{{"t", 1.0}, {"se_ratio_percent", 7.0}}, {{"t", 2.0}, {"se_ratio_percent", 6.0}}}}},
+      "x.json");
+  EXPECT_DOUBLE_EQ(run.seRatioPercent, 6.0);
+  EXPECT_DOUBLE_EQ(run.seconds, 2.0);
+  EXPECT_FALSE(run.compressionRatio.has_value());
+  EXPECT_EQ(run.label, "x.json");
+}
+
+TEST(ErrorTimePlot, APointReportIsOneMarker) {
+  const PlotRun run = ErrorTimePlot::runFromReport(pointReport(2.0, 14.21), "pca.json");
+  EXPECT_TRUE(run.isPoint);
+  ASSERT_EQ(run.curve.size(), 1u);
+  EXPECT_DOUBLE_EQ(run.curve[0].t, 2.0);
+  EXPECT_DOUBLE_EQ(run.curve[0].seRatioPercent, 14.21);
+  EXPECT_EQ(run.label, "pca.json pca");
+}
+
+TEST(ErrorTimePlot, ErrorAxisIsLogarithmicWithDecadeTicks) {
+  const ErrorTimePlot plot(
+      {ErrorTimePlot::runFromReport(fitReport({{0, 30.0}, {1, 0.5}, {2, 0.7}}), "a.json")});
+  const PlotAxis& e = plot.errorAxis();
+  EXPECT_TRUE(e.logarithmic);
+  EXPECT_DOUBLE_EQ(e.lo, 0.1);
+  EXPECT_DOUBLE_EQ(e.hi, 100.0);
+  std::vector<std::string> labels;
+  int minor = 0;
+  for (const PlotTick& t : e.ticks) {
+    if (t.label.empty())
+      ++minor;
+    else
+      labels.push_back(t.label);
+  }
+  EXPECT_EQ(labels, (std::vector<std::string>{"0.1", "1", "10", "100"}));
+  EXPECT_EQ(minor, 3 * 8);  // 2..9 in each of three decades
+  EXPECT_NEAR(e.fraction(1.0), 1.0 / 3.0, 1e-12);
+  EXPECT_NEAR(e.fraction(10.0), 2.0 / 3.0, 1e-12);
+  EXPECT_EQ(e.title, "SE ratio (%)");
+}
+
+TEST(ErrorTimePlot, OneDecadeAlsoLabelsTwoAndFive) {
+  const ErrorTimePlot plot(
+      {ErrorTimePlot::runFromReport(fitReport({{0, 8.0}, {1, 2.0}}), "a.json")});
+  std::vector<std::string> labels;
+  for (const PlotTick& t : plot.errorAxis().ticks)
+    if (!t.label.empty()) labels.push_back(t.label);
+  EXPECT_EQ(labels, (std::vector<std::string>{"1", "2", "5", "10"}));
+}
+
+TEST(ErrorTimePlot, TimeAxisIsLinearWithNiceTicks) {
+  const ErrorTimePlot plot(
+      {ErrorTimePlot::runFromReport(fitReport({{0, 100.0}, {0.001, 5.0}, {172.0, 4.0}}), "a.json"),
+       ErrorTimePlot::runFromReport(pointReport(2.0, 14.0), "p.json")});
+  const PlotAxis& t = plot.timeAxis();
+  EXPECT_FALSE(t.logarithmic);  // one curve: no durations to compare
+  EXPECT_DOUBLE_EQ(t.lo, 0.0);
+  EXPECT_DOUBLE_EQ(t.hi, 200.0);
+  std::vector<double> ticks;
+  for (const PlotTick& tick : t.ticks) ticks.push_back(tick.value);
+  EXPECT_EQ(ticks, (std::vector<double>{0, 50, 100, 150, 200}));
+  EXPECT_EQ(t.ticks[1].label, "50");
+  EXPECT_EQ(t.title, "wall time (s)");
+}
+
+TEST(ErrorTimePlot, TimeAxisTurnsLogarithmicForVeryDifferentDurations) {
+  const ErrorTimePlot plot(
+      {ErrorTimePlot::runFromReport(fitReport({{0, 100.0}, {0.001, 9.0}, {38.0, 9.5}}), "a.json"),
+       ErrorTimePlot::runFromReport(fitReport({{0, 100.0}, {0.002, 5.0}, {1304.0, 5.3}}),
+                                    "b.json")});
+  const PlotAxis& t = plot.timeAxis();
+  EXPECT_TRUE(t.logarithmic);
+  // Two decades below the shortest run (38 s): 0.38 s, rounded down to 0.1 s.
+  EXPECT_DOUBLE_EQ(t.lo, 0.1);
+  EXPECT_DOUBLE_EQ(t.hi, 10000.0);
+  const ErrorTimePlot::Frame f = plot.frame(800, 500);
+  EXPECT_DOUBLE_EQ(f.x(0.0), f.left);  // t = 0 sits on the left edge
+  EXPECT_NEAR(f.x(10.0), f.left + 0.4 * (f.right - f.left), 1e-9);
+}
+
+TEST(ErrorTimePlot, FrameMapsTheAxesOntoThePlotArea) {
+  const ErrorTimePlot plot(
+      {ErrorTimePlot::runFromReport(fitReport({{0, 50.0}, {20, 1.0}}), "a.json")}, "title");
+  const ErrorTimePlot::Frame f = plot.frame(960, 600);
+  EXPECT_DOUBLE_EQ(f.x(plot.timeAxis().lo), f.left);
+  EXPECT_DOUBLE_EQ(f.x(plot.timeAxis().hi), f.right);
+  EXPECT_DOUBLE_EQ(f.y(plot.errorAxis().lo), f.bottom);
+  EXPECT_DOUBLE_EQ(f.y(plot.errorAxis().hi), f.top);
+  EXPECT_LT(f.left, f.right);
+  EXPECT_LT(f.top, f.bottom);
+  EXPECT_LT(f.bottom, f.legendTop);
+  EXPECT_LE(f.legendTop + f.legendLineHeight, 600.0);
+}
+
+TEST(ErrorTimePlot, BadReportsNameTheFileAndTheKey) {
+  struct Case {
+    json report;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {json::array(), "bad.json: a report must be a JSON object"},
+      {{{"lobes", 8}}, "bad.json: has neither 'trace' nor 'se_ratio_percent'"},
+      {{{"trace", json::array()}}, "bad.json: 'trace' is empty"},
+      {{{"trace", 3}}, "bad.json: 'trace' is not a list"},
+      {{{"trace", {{{"t", 1.0}}}}}, "bad.json: 'trace[0]' needs 't' and 'se_ratio_percent'"},
+      {{{"trace",
+         {{{"t", 1.0}, {"se_ratio_percent", 2.0}}, {{"t", 2.0}, {"se_ratio_percent", 0.0}}}}},
+       "bad.json: 'trace[1].se_ratio_percent' is 0, but the error axis is logarithmic"},
+      {{{"trace", {{{"t", "soon"}, {"se_ratio_percent", 2.0}}}}},
+       "bad.json: 'trace[0].t' is not a number"},
+      {{{"trace", {{{"t", -1.0}, {"se_ratio_percent", 2.0}}}}},
+       "bad.json: 'trace[0].t' is negative"},
+      {{{"se_ratio_percent", 3.0}}, "bad.json: has 'se_ratio_percent' but no 'fit_seconds'"},
+      {{{"se_ratio_percent", -3.0}, {"fit_seconds", 1.0}},
+       "bad.json: 'se_ratio_percent' is -3, but the error axis is logarithmic"},
+  };
+  for (const Case& c : cases) {
+    const std::string message =
+        inputErrorOf([&] { ErrorTimePlot::runFromReport(c.report, "bad.json"); });
+    EXPECT_EQ(message.rfind(c.expected, 0), 0u) << c.report.dump() << " -> '" << message << "'";
+  }
+}
+
+TEST_F(ErrorTimePlotFiles, BadFilesNameTheFile) {
+  const std::string missing = path("missing.json");
+  EXPECT_EQ(inputErrorOf([&] { ErrorTimePlot::fromFiles({missing}); }),
+            missing + ": cannot open report");
+  const std::string text = write("text.json", "SE ratio 4 %\n");
+  EXPECT_EQ(inputErrorOf([&] { ErrorTimePlot::fromFiles({text}); }).rfind(text + ": not JSON", 0),
+            0u);
+  const std::string good = write("good.json", fitReport({{0, 5.0}, {1, 4.0}}).dump());
+  EXPECT_EQ(inputErrorOf([&] { ErrorTimePlot::fromFiles({good + "#/baselines/0"}); }),
+            good + ": has no entry '/baselines/0'");
+  EXPECT_EQ(inputErrorOf([&] {
+              ErrorTimePlot::fromFiles({good}, {"a", "b"});
+            }),
+            "report: --labels gives 2 labels for 1 reports");
+  EXPECT_NE(inputErrorOf([&] { ErrorTimePlot::fromFiles({}); }), "");
+  const ErrorTimePlot plot = ErrorTimePlot::fromFiles({good});
+  const std::string jpg = path("plot.jpg");
+  EXPECT_EQ(inputErrorOf([&] { plot.write(jpg, 640, 400); }),
+            jpg + ": unknown plot format '.jpg' (use .svg or .png)");
+  EXPECT_FALSE(fs::exists(jpg));
+}
+
+TEST_F(ErrorTimePlotFiles, PointerSelectsABaselineAndLabelsReplaceTheDefaults) {
+  json eval = fitReport({{0, 5.0}, {1, 4.0}});
+  eval["baselines"] = {pointReport(0.5, 14.0), pointReport(0.7, 9.0)};
+  eval["baselines"][1]["method"] = "tensor";
+  const std::string file = write("eval.json", eval.dump());
+  const ErrorTimePlot plot = ErrorTimePlot::fromFiles({file, file + "#/baselines/1"});
+  ASSERT_EQ(plot.runs().size(), 2u);
+  EXPECT_FALSE(plot.runs()[0].isPoint);
+  EXPECT_TRUE(plot.runs()[1].isPoint);
+  EXPECT_DOUBLE_EQ(plot.runs()[1].seRatioPercent, 9.0);
+  EXPECT_EQ(plot.runs()[1].label, "eval.json tensor");
+  const ErrorTimePlot labelled =
+      ErrorTimePlot::fromFiles({file, file + "#/baselines/0"}, {"ours", "PCA"}, "Default sample");
+  EXPECT_EQ(labelled.runs()[0].label, "ours");
+  EXPECT_EQ(labelled.runs()[1].label, "PCA");
+  EXPECT_EQ(labelled.title(), "Default sample");
+  EXPECT_EQ(labelled.legendText(0), "ours:  SE 4.49 %, 171.9 s, 193:1");
+  EXPECT_EQ(labelled.legendText(1), "PCA:  SE 14.0 %, 0.50 s");
+}
+
+ErrorTimePlot sampleplot() {
+  return ErrorTimePlot(
+      {ErrorTimePlot::runFromReport(fitReport({{0, 50.0}, {10, 5.0}, {20, 1.0}}), "a.json"),
+       ErrorTimePlot::runFromReport(fitReport({{0, 80.0}, {4, 20.0}, {8, 10.0}, {12, 8.0}}),
+                                    "b & c.json"),
+       ErrorTimePlot::runFromReport(pointReport(5.0, 2.0), "pca.json")},
+      "Error <against> time");
+}
+
+TEST(ErrorTimePlot, SvgHasOnePolylinePerCurveAtTheFramesCoordinates) {
+  const ErrorTimePlot plot = sampleplot();
+  const std::string svg = plot.svg(960, 600);
+  EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
+  EXPECT_NE(svg.find("<svg xmlns=\"http://www.w3.org/2000/svg\""), std::string::npos);
+  EXPECT_TRUE(tagsBalance(svg));
+  EXPECT_NE(svg.find(">wall time (s)</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">SE ratio (%)</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">Error &lt;against&gt; time</text>"), std::string::npos);
+  for (std::size_t i = 0; i < plot.runs().size(); ++i) {
+    std::string escaped = plot.legendText(i);
+    for (std::size_t p = escaped.find('&'); p != std::string::npos; p = escaped.find('&', p + 1))
+      escaped.replace(p, 1, "&amp;");
+    EXPECT_NE(svg.find(">" + escaped + "</text>"), std::string::npos) << escaped;
+  }
+
+  const std::vector<std::string> points = attributes(svg, "polyline", "points");
+  ASSERT_EQ(points.size(), 2u);  // the point run is a marker, not a polyline
+  const std::vector<std::string> strokes = attributes(svg, "polyline", "stroke");
+  const ErrorTimePlot::Frame f = plot.frame(960, 600);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(strokes[i], ErrorTimePlot::colourHex(i));
+    const auto xy = parsePoints(points[i]);
+    ASSERT_EQ(xy.size(), plot.runs()[i].curve.size());
+    for (std::size_t k = 0; k < xy.size(); ++k) {
+      EXPECT_NEAR(xy[k].first, f.x(plot.runs()[i].curve[k].t), 0.006);
+      EXPECT_NEAR(xy[k].second, f.y(plot.runs()[i].curve[k].seRatioPercent), 0.006);
+    }
+  }
+  // The marker: a square centred on the point, in the third colour.
+  bool marker = false;
+  const std::regex rect("<rect x=\"([0-9.]+)\" y=\"([0-9.]+)\" width=\"([0-9.]+)\"[^>]*fill=\"" +
+                        ErrorTimePlot::colourHex(2) + "\"");
+  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), rect); it != std::sregex_iterator();
+       ++it) {
+    const double x = std::stod((*it)[1]), y = std::stod((*it)[2]), w = std::stod((*it)[3]);
+    if (std::abs(x + w / 2 - f.x(5.0)) < 0.01 && std::abs(y + w / 2 - f.y(2.0)) < 0.01)
+      marker = true;
+  }
+  EXPECT_TRUE(marker);
+}
+
+TEST_F(ErrorTimePlotFiles, PngHasTheRequestedSizeAndInkAlongTheCurves) {
+  const ErrorTimePlot plot = sampleplot();
+  const int W = 800, H = 500;
+  const std::string png = path("plot.png");
+  plot.write(png, W, H);
+  auto in = OIIO::ImageInput::open(png);
+  ASSERT_TRUE(in) << OIIO::geterror();
+  ASSERT_EQ(in->spec().width, W);
+  ASSERT_EQ(in->spec().height, H);
+  const int channels = in->spec().nchannels;
+  ASSERT_GE(channels, 3);
+  std::vector<float> px(std::size_t(W) * H * channels);
+  ASSERT_TRUE(in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, px.data()));
+  auto rgb = [&](int x, int y) {
+    const float* p = &px[(std::size_t(y) * W + x) * channels];
+    return std::array<float, 3>{p[0], p[1], p[2]};
+  };
+  // The pixel within 2 px of (x, y) that is least like the white background.
+  auto inkiest = [&](double x, double y) {
+    std::array<float, 3> best = {1, 1, 1};
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dx = -2; dx <= 2; ++dx) {
+        const auto c = rgb(int(std::lround(x)) + dx, int(std::lround(y)) + dy);
+        if (c[0] + c[1] + c[2] < best[0] + best[1] + best[2]) best = c;
+      }
+    return best;
+  };
+  const ErrorTimePlot::Frame f = plot.frame(W, H);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& curve = plot.runs()[i].curve;
+    const std::array<float, 3> want = ErrorTimePlot::colour(i);
+    for (std::size_t k = 1; k < curve.size(); ++k) {
+      // Midway along each segment (on the log axis: the geometric mean of the errors).
+      const double x = (f.x(curve[k - 1].t) + f.x(curve[k].t)) / 2;
+      const double y = (f.y(curve[k - 1].seRatioPercent) + f.y(curve[k].seRatioPercent)) / 2;
+      const auto c = inkiest(x, y);
+      EXPECT_LT(c[0] + c[1] + c[2], 2.4f) << "run " << i << " segment " << k;
+      // The run's colour, not grey: its strongest channel stands out the same way.
+      const int strongest = int(std::max_element(want.begin(), want.end()) - want.begin());
+      const int weakest = int(std::min_element(want.begin(), want.end()) - want.begin());
+      EXPECT_GT(c[std::size_t(strongest)], c[std::size_t(weakest)] + 0.2f)
+          << "run " << i << " segment " << k;
+    }
+  }
+  const auto marker = inkiest(f.x(5.0), f.y(2.0));
+  EXPECT_LT(marker[0] + marker[1] + marker[2], 2.4f);
+  // No curve comes near the top right of the plot area: background there.
+  const auto empty = rgb(int(f.right) - 20, int(f.top) + 20);
+  EXPECT_GT(empty[0] + empty[1] + empty[2], 2.9f);
+}
+
+TEST_F(ErrorTimePlotFiles, SvgFileEqualsTheString) {
+  const ErrorTimePlot plot = sampleplot();
+  const std::string out = path("plot.svg");
+  plot.write(out, 640, 400);
+  std::ifstream in(out);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, plot.svg(640, 400));
+}
+
+}  // namespace
+}  // namespace lobe::metrics
+
+namespace {
+
+// A hierarchical trace runs through the levels; the curve keeps the finest one.
+TEST(ErrorTimePlotLevels, OnlyTheFinestLevelsSamplesAreDrawn) {
+  nlohmann::json report = {{"se_ratio_percent", 8.0}, {"fit_seconds", 12.0}};
+  report["trace"] = nlohmann::json::array({{{"t", 0.0}, {"se_ratio_percent", 2.0}, {"level", 0}},
+                                           {{"t", 1.0}, {"se_ratio_percent", 140.0}, {"level", 1}},
+                                           {{"t", 5.0}, {"se_ratio_percent", 20.0}, {"level", 2}},
+                                           {{"t", 11.0}, {"se_ratio_percent", 8.5}, {"level", 2}}});
+  const lobe::metrics::PlotRun run =
+      lobe::metrics::ErrorTimePlot::runFromReport(report, "levels.json");
+  ASSERT_EQ(run.curve.size(), 2u);
+  EXPECT_DOUBLE_EQ(run.curve[0].t, 5.0);
+  EXPECT_DOUBLE_EQ(run.curve[1].seRatioPercent, 8.5);
+}
+
+}  // namespace
