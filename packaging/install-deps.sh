@@ -14,7 +14,9 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format
   libepoxy-dev libegl-dev libgl-dev libegl1 libegl-mesa0 libgl1-mesa-dri
+  fonts-dejavu-core
 )
+# fonts-dejavu-core: the text of `lobe report`'s PNG plots (OpenImageIO render_text).
 # OpenGL 4.3 through libepoxy and EGL: Mesa's llvmpipe (libgl1-mesa-dri) gives a
 # headless GL 4.5 core context on machines without a GPU, so the GPU tests run in CI.
 # `install-deps.sh --packages P...` installs just those, the same way

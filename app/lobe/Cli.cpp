@@ -2,6 +2,7 @@
 // InputError (exit 2) or WorkError (exit 1) and leaves as one line on stderr.
 
 #include "Cli.h"
+#include "CliArgs.h"
 #include "RenderCommand.h"
 #include "ReportCommand.h"
 
@@ -70,79 +71,6 @@ const char* kUsage =
     "      [--mode filter|reconstruct|raw] [--level N] [--size WxH] [--input INPUT]\n"
     "INPUT: an image folder (UBO2003, UTIA, ATRIUM), a UBO2014 .btf, a native store (.lbtf),\n"
     "       or @default (the embedded sample) / @MATERIAL[:SIZE]\n";
-
-// A tiny option parser: positional arguments and --flag [value].
-class Args {
- public:
-  Args(int argc, char** argv, int first, const std::vector<std::string>& flags,
-       const std::vector<std::string>& valued) {
-    for (int i = first; i < argc; ++i) {
-      const std::string a = argv[i];
-      if (a.rfind("--", 0) == 0 || (a.size() == 2 && a[0] == '-' && !std::isdigit(a[1]))) {
-        if (std::find(flags.begin(), flags.end(), a) != flags.end()) {
-          options_[a] = "";
-        } else if (std::find(valued.begin(), valued.end(), a) != valued.end()) {
-          if (i + 1 >= argc) throw InputError("option " + a + " needs a value");
-          options_[a] = argv[++i];
-        } else {
-          throw InputError("unknown option " + a);
-        }
-      } else {
-        positional_.push_back(a);
-      }
-    }
-  }
-  bool has(const std::string& k) const { return options_.count(k) > 0; }
-  std::string get(const std::string& k, const std::string& def = "") const {
-    auto it = options_.find(k);
-    return it == options_.end() ? def : it->second;
-  }
-  long integer(const std::string& k, long def, long lo, long hi) const {
-    if (!has(k)) return def;
-    const std::string v = get(k);
-    char* end = nullptr;
-    const long r = std::strtol(v.c_str(), &end, 10);
-    if (v.empty() || *end || r < lo || r > hi)
-      throw InputError("option " + k + " expects an integer in " + std::to_string(lo) + ".." +
-                       std::to_string(hi) + ", got '" + v + "'");
-    return r;
-  }
-  double number(const std::string& k, double def) const {
-    if (!has(k)) return def;
-    const std::string v = get(k);
-    char* end = nullptr;
-    const double r = std::strtod(v.c_str(), &end);
-    if (v.empty() || *end || !std::isfinite(r) || r < 0)
-      throw InputError("option " + k + " expects a non-negative number, got '" + v + "'");
-    return r;
-  }
-  const std::vector<std::string>& positional() const { return positional_; }
-  std::string onlyPositional(const char* what) const {
-    if (positional_.size() != 1) throw InputError(std::string("expected one ") + what);
-    return positional_[0];
-  }
-
- private:
-  std::map<std::string, std::string> options_;
-  std::vector<std::string> positional_;
-};
-
-// "THETA,PHI" in degrees.
-Direction parseDirection(const std::string& option, const std::string& value) {
-  const auto comma = value.find(',');
-  char* end = nullptr;
-  const std::string a = value.substr(0, comma);
-  const double theta = std::strtod(a.c_str(), &end);
-  bool ok = comma != std::string::npos && !a.empty() && !*end;
-  const std::string b = ok ? value.substr(comma + 1) : "";
-  const double phi = std::strtod(b.c_str(), &end);
-  ok = ok && !b.empty() && !*end && std::isfinite(theta) && std::isfinite(phi) && theta >= 0 &&
-       theta <= 90;
-  if (!ok)
-    throw InputError("option " + option + " expects THETA,PHI in degrees (theta 0..90), got '" +
-                     value + "'");
-  return Direction::fromDegrees(theta, phi);
-}
 
 // A progress bar on a terminal, plain lines every few seconds otherwise.
 class Progress {

@@ -28,14 +28,13 @@
 // was fitted on (its stored input reference, or --input INPUT).
 
 #include "RenderCommand.h"
+#include "CliArgs.h"
 
 #include <Eigen/Core>
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -66,51 +65,6 @@ namespace {
 
 using nlohmann::json;
 using namespace lobe::gpu;
-
-// `--flag value` options and positional arguments (every render option takes a value).
-class RenderArgs {
- public:
-  RenderArgs(int argc, char** argv, const std::vector<std::string>& valued) {
-    for (int i = 2; i < argc; ++i) {
-      const std::string a = argv[i];
-      if (a.size() > 1 && a[0] == '-' && !std::isdigit(static_cast<unsigned char>(a[1]))) {
-        if (std::find(valued.begin(), valued.end(), a) == valued.end())
-          throw InputError("render: unknown option " + a);
-        if (i + 1 >= argc) throw InputError("render: option " + a + " needs a value");
-        options_[a] = argv[++i];
-      } else {
-        positional_.push_back(a);
-      }
-    }
-  }
-  bool has(const std::string& k) const { return options_.count(k) > 0; }
-  std::string get(const std::string& k, const std::string& def = "") const {
-    const auto it = options_.find(k);
-    return it == options_.end() ? def : it->second;
-  }
-  const std::vector<std::string>& positional() const { return positional_; }
-
- private:
-  std::map<std::string, std::string> options_;
-  std::vector<std::string> positional_;
-};
-
-// "THETA,PHI" in degrees (theta 0..90), like `lobe slice`.
-Direction parseAngles(const std::string& option, const std::string& value) {
-  const auto comma = value.find(',');
-  char* end = nullptr;
-  const std::string a = value.substr(0, comma);
-  const double theta = std::strtod(a.c_str(), &end);
-  bool ok = comma != std::string::npos && !a.empty() && !*end;
-  const std::string b = ok ? value.substr(comma + 1) : "";
-  const double phi = std::strtod(b.c_str(), &end);
-  ok = ok && !b.empty() && !*end && std::isfinite(theta) && std::isfinite(phi) && theta >= 0 &&
-       theta <= 90;
-  if (!ok)
-    throw InputError("render: option " + option +
-                     " expects THETA,PHI in degrees (theta 0..90), got '" + value + "'");
-  return Direction::fromDegrees(theta, phi);
-}
 
 // "WxH", each 1..16384.
 std::pair<int, int> parseSize(const std::string& value) {
@@ -318,11 +272,12 @@ void writeOutput(const std::string& path, int width, int height, const std::vect
 }  // namespace
 
 int cmdRender(int argc, char** argv) {
-  const RenderArgs a(argc, argv,
-                     {"-o", "--light", "--view", "--scene", "--backend", "--mode", "--level",
-                      "--size", "--input"});
-  if (a.positional().size() != 1) throw InputError("render: expected one PROJECT");
-  const std::string projectPath = a.positional()[0];
+  // Every render option takes a value.
+  const Args a(
+      argc, argv, 2, {},
+      {"-o", "--light", "--view", "--scene", "--backend", "--mode", "--level", "--size", "--input"},
+      "render: ", OptionSyntax::NotDigit);
+  const std::string projectPath = a.onlyPositional("PROJECT");
   const bool slice = a.has("--light") || a.has("--view");
   if (slice == a.has("--scene") || (slice && !(a.has("--light") && a.has("--view"))))
     throw InputError("render: give --light T,P --view T,P (a slice) or --scene SCENE.json");
@@ -340,8 +295,8 @@ int cmdRender(int argc, char** argv) {
   std::optional<Scene> scene;
   Direction light, view;
   if (slice) {
-    light = parseAngles("--light", a.get("--light"));
-    view = parseAngles("--view", a.get("--view"));
+    light = parseDirection("--light", a.get("--light"), "render: ");
+    view = parseDirection("--view", a.get("--view"), "render: ");
   } else {
     scene = SceneReader(a.get("--scene")).read();
     if (backend == "cpu")

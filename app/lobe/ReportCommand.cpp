@@ -2,6 +2,7 @@
 // (baselines), and draws error against wall time as SVG or PNG (lobe/metrics/ErrorTimePlot.h).
 
 #include "ReportCommand.h"
+#include "CliArgs.h"
 
 #include <algorithm>
 #include <cctype>
@@ -40,30 +41,19 @@ int imageSize(const std::string& option, const std::string& value) {
 }  // namespace
 
 int cmdReport(int argc, char** argv) {
-  std::vector<std::string> files, labels;
-  std::string output, title;
-  int width = 960, height = 600;
-  for (int i = 2; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw InputError("report: option " + arg + " needs a value");
-      return argv[++i];
-    };
-    if (arg == "-o")
-      output = value();
-    else if (arg == "--title")
-      title = value();
-    else if (arg == "--labels")
-      labels = splitCommas(value());
-    else if (arg == "--width")
-      width = imageSize(arg, value());
-    else if (arg == "--height")
-      height = imageSize(arg, value());
-    else if (arg.size() > 1 && arg[0] == '-')
-      throw InputError("report: unknown option " + arg);
-    else
-      files.push_back(arg);
-  }
+  // A bad size is reported where it stands on the command line.
+  const Args a(argc, argv, 2, {}, {"-o", "--title", "--labels", "--width", "--height"},
+               "report: ", OptionSyntax::AnyDash,
+               [](const std::string& option, const std::string& value) {
+                 if (option == "--width" || option == "--height") imageSize(option, value);
+               });
+  const std::vector<std::string>& files = a.positional();
+  const std::string output = a.get("-o");
+  const std::string title = a.get("--title");
+  const std::vector<std::string> labels =
+      a.has("--labels") ? splitCommas(a.get("--labels")) : std::vector<std::string>();
+  const int width = a.has("--width") ? imageSize("--width", a.get("--width")) : 960;
+  const int height = a.has("--height") ? imageSize("--height", a.get("--height")) : 600;
   if (output.empty()) throw InputError("report: -o PLOT.svg|PLOT.png is required");
   // Checked before any report is read, so a typo costs no work.
   std::string ext = std::filesystem::path(output).extension().string();

@@ -9,8 +9,6 @@
 #include <Imath/half.h>
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -24,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "CliRun.h"
 #include "lobe/btf/Btf.h"
 #include "lobe/gpu/Camera.h"
 #include "lobe/gpu/GlContext.h"
@@ -645,19 +644,12 @@ TEST(Camera, LooksAtItsTargetAndProjectsTheFrustum) {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code;
-  std::string out, err;
-};
+using lobe::testing::CliResult;
 
-class RenderCli : public ::testing::Test {
+class RenderCli : public lobe::testing::CliTest {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("lobe-render-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_ / "cache");
+    CliTest::SetUp();
     // A project over the default sample's 32 x 32 pyramid (made here, not fitted:
     // the CLI's contract does not depend on the fit).
     const ParameterFixture& f = fixture();
@@ -672,24 +664,9 @@ class RenderCli : public ::testing::Test {
       p.levels.push_back({levels[i].width, levels[i].height, levels[i].params});
     saveProject(path("p.lobe"), p);
   }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
-  Result lobe(const std::string& args) const {
-    const std::string out = path("stdout"), err = path("stderr");
-    const std::string cmd = "LOBE_CACHE_DIR=" + path("cache") + " " + LOBE_CLI_PATH + " " + args +
-                            " >" + out + " 2>" + err;
-    const int status = std::system(cmd.c_str());
-    auto slurp = [](const std::string& p) {
-      std::ifstream in(p);
-      return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    };
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-  }
   void writeFile(const std::string& name, const std::string& text) const {
     std::ofstream(path(name)) << text;
   }
-  fs::path dir_;
 };
 
 std::vector<float> readImage(const std::string& p, int& w, int& h) {
@@ -708,9 +685,9 @@ TEST_F(RenderCli, GlAndCpuSlicesAgree) {
   for (const std::string& extra :
        {std::string(), std::string(" --size 24x24"), std::string(" --level 3"),
         std::string(" --mode reconstruct --size 20x12")}) {
-    const Result gl = lobe("render " + common + extra + " -o " + path("gl.exr"));
+    const CliResult gl = lobe("render " + common + extra + " -o " + path("gl.exr"));
     ASSERT_EQ(gl.code, 0) << extra << ": " << gl.err;
-    const Result cpu = lobe("render " + common + extra + " --backend cpu -o " + path("cpu.exr"));
+    const CliResult cpu = lobe("render " + common + extra + " --backend cpu -o " + path("cpu.exr"));
     ASSERT_EQ(cpu.code, 0) << extra << ": " << cpu.err;
     int w = 0, h = 0, w2 = 0, h2 = 0;
     const std::vector<float> a = readImage(path("gl.exr"), w, h);
@@ -729,7 +706,7 @@ TEST_F(RenderCli, GlAndCpuSlicesAgree) {
     // The .exr holds half floats: the two round to within 2 half ulps (2^-10) of each other.
     EXPECT_LT(worst, 1.0 / 1024) << extra;
   }
-  const Result png = lobe("render " + common + " -o " + path("slice.png"));
+  const CliResult png = lobe("render " + common + " -o " + path("slice.png"));
   EXPECT_EQ(png.code, 0) << png.err;
   EXPECT_TRUE(fs::exists(path("slice.png")));
 }
@@ -737,7 +714,7 @@ TEST_F(RenderCli, GlAndCpuSlicesAgree) {
 TEST_F(RenderCli, RawSliceAtAMeasuredPairIsTheMeasuredImage) {
   const std::string pair = " --light 30,60 --view 45,40 -o ";
   ASSERT_EQ(lobe("slice @default" + pair + path("measured.exr")).code, 0);
-  const Result raw = lobe("render " + path("p.lobe") + " --mode raw" + pair + path("raw.exr"));
+  const CliResult raw = lobe("render " + path("p.lobe") + " --mode raw" + pair + path("raw.exr"));
   ASSERT_EQ(raw.code, 0) << raw.err;
   int w = 0, h = 0;
   const std::vector<float> a = readImage(path("measured.exr"), w, h);
@@ -757,8 +734,8 @@ TEST_F(RenderCli, ScenesRenderFromJson) {
     "mode": "filter"
   })");
   for (const std::string mode : {"filter", "reconstruct", "raw"}) {
-    const Result r = lobe("render " + path("p.lobe") + " --scene " + path("scene.json") +
-                          " --mode " + mode + " -o " + path("scene.exr"));
+    const CliResult r = lobe("render " + path("p.lobe") + " --scene " + path("scene.json") +
+                             " --mode " + mode + " -o " + path("scene.exr"));
     ASSERT_EQ(r.code, 0) << mode << ": " << r.err;
     int w = 0, h = 0;
     const std::vector<float> img = readImage(path("scene.exr"), w, h);
@@ -773,8 +750,8 @@ TEST_F(RenderCli, ScenesRenderFromJson) {
   }
   // --size overrides the file's size; the cloth and the plane render too.
   writeFile("cloth.json", R"({"mesh": "cloth", "lights": [{"elevation": 45, "azimuth": 30}]})");
-  Result r = lobe("render " + path("p.lobe") + " --scene " + path("cloth.json") +
-                  " --size 40x30 -o " + path("cloth.png"));
+  CliResult r = lobe("render " + path("p.lobe") + " --scene " + path("cloth.json") +
+                     " --size 40x30 -o " + path("cloth.png"));
   EXPECT_EQ(r.code, 0) << r.err;
   writeFile("plane.json", R"({"mesh": "plane"})");
   r = lobe("render " + path("p.lobe") + " --scene " + path("plane.json") + " -o " +
@@ -799,8 +776,8 @@ TEST_F(RenderCli, BadScenesAndUsageExitWithCode2NamingTheProblem) {
   };
   for (const Case& c : cases) {
     writeFile("scene.json", c.json);
-    const Result r = lobe("render " + path("p.lobe") + " --scene " + path("scene.json") + " -o " +
-                          path("x.exr"));
+    const CliResult r = lobe("render " + path("p.lobe") + " --scene " + path("scene.json") +
+                             " -o " + path("x.exr"));
     EXPECT_EQ(r.code, 2) << c.json;
     EXPECT_NE(r.err.find(c.mentions), std::string::npos) << c.json << " -> " << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;  // one line

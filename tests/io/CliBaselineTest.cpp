@@ -2,17 +2,14 @@
 // --bytes), their JSON keys, the text output, and the bad-usage contract (exit 2, one line).
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "CliRun.h"
 #include "lobe/baseline/TensorBaseline.h"
 #include "lobe/btf/TexelStore.h"
 #include "lobe/io/BtfSource.h"
@@ -20,46 +17,25 @@
 
 namespace {
 
-namespace fs = std::filesystem;
+using lobe::testing::CliResult;
 using nlohmann::json;
 
-struct Result {
-  int code;
-  std::string out, err;
-};
-
 // One quick fit (4x4 texels, J = 2, one pass: about 3 s) shared by every test of the suite.
-class CliBaseline : public ::testing::Test {
+class CliBaseline : public lobe::testing::CliSuiteTest<CliBaseline> {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("lobe-cli-baseline-" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_ / "cache");
+    CliSuiteTest::SetUpTestSuite();
     fit_ = lobe("fit @default:4 --lobes 2 --passes 1 -o " + path("fit.lobe"));
   }
-  static void TearDownTestSuite() { fs::remove_all(dir_); }
   void SetUp() override { ASSERT_EQ(fit_.code, 0) << fit_.err; }
 
-  static std::string path(const std::string& name) { return (dir_ / name).string(); }
-  static Result lobe(const std::string& args) {
-    const std::string out = path("stdout"), err = path("stderr");
-    const std::string cmd = "LOBE_CACHE_DIR=" + path("cache") + " " + LOBE_CLI_PATH + " " + args +
-                            " >" + out + " 2>" + err;
-    const int status = std::system(cmd.c_str());
-    auto slurp = [](const std::string& p) {
-      std::ifstream in(p);
-      return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    };
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-  }
   static json evalJson(const std::string& options) {
-    const Result r = lobe("eval " + path("fit.lobe") + " --json " + options);
+    const CliResult r = lobe("eval " + path("fit.lobe") + " --json " + options);
     EXPECT_EQ(r.code, 0) << r.err;
     return r.code == 0 ? json::parse(r.out) : json::object();
   }
 
-  static inline fs::path dir_;
-  static inline Result fit_;
+  static inline CliResult fit_;
 };
 
 TEST_F(CliBaseline, BothBaselinesRunAtTheFitsBytes) {
@@ -116,7 +92,7 @@ TEST_F(CliBaseline, TensorAloneMatchesTheLibraryOnTheSameData) {
 }
 
 TEST_F(CliBaseline, TextOutputNamesBothBaselines) {
-  const Result r = lobe("eval " + path("fit.lobe") + " --baseline pca,tensor");
+  const CliResult r = lobe("eval " + path("fit.lobe") + " --baseline pca,tensor");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("PCA ("), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Tucker (ranks "), std::string::npos) << r.out;
@@ -124,7 +100,7 @@ TEST_F(CliBaseline, TextOutputNamesBothBaselines) {
 
 TEST_F(CliBaseline, UnknownBaselineIsBadUsage) {
   for (const std::string list : {"svd", "pca,", "tensor,pca,x"}) {
-    const Result r = lobe("eval " + path("fit.lobe") + " --baseline " + list);
+    const CliResult r = lobe("eval " + path("fit.lobe") + " --baseline " + list);
     EXPECT_EQ(r.code, 2) << list;
     EXPECT_NE(r.err.find("--baseline takes pca, tensor or pca,tensor, got '" + list + "'"),
               std::string::npos)

@@ -4,67 +4,41 @@
 // (GlContext::createHeadless honours it), so both paths run on any machine.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "CliRun.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code;
-  std::string out, err;
-};
+using lobe::testing::CliResult;
 
 int lineCount(const std::string& s) {
   return int(std::count(s.begin(), s.end(), '\n'));
 }
 
-class CliGpuBackend : public ::testing::Test {
+class CliGpuBackend : public lobe::testing::CliTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("lobe-cli-gpu-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_ / "cache");
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
-  // Runs lobe with `env` (e.g. "LOBE_GL_DISABLE=1") and `args`.
-  Result lobe(const std::string& env, const std::string& args) const {
-    const std::string out = path("stdout"), err = path("stderr");
-    const std::string cmd = "LOBE_CACHE_DIR=" + path("cache") + " " + env + " " + LOBE_CLI_PATH +
-                            " " + args + " >" + out + " 2>" + err;
-    const int status = std::system(cmd.c_str());
-    auto slurp = [](const std::string& p) {
-      std::ifstream in(p);
-      return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    };
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-  }
   nlohmann::json report(const std::string& name) const {
     std::ifstream in(path(name));
     return nlohmann::json::parse(in);
   }
-  fs::path dir_;
 };
 
 // A quick fit of 2 x 2 texels, for the paths that only need to start.
 const std::string kSmallFit = "@default:2 --lobes 2 --passes 1 --joint-iterations 10";
 
 TEST_F(CliGpuBackend, GlWithoutOpenGlIsAUsageError) {
-  const Result r = lobe("LOBE_GL_DISABLE=1", "fit " + kSmallFit + " -o " + path("p.lobe") +
-                                                 " --backend gl --report " + path("r.json"));
+  const CliResult r = lobe(
+      "fit " + kSmallFit + " -o " + path("p.lobe") + " --backend gl --report " + path("r.json"),
+      "LOBE_GL_DISABLE=1");
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_EQ(r.err,
             "lobe: fit: --backend gl: OpenGL 4.3 core is not available (disabled by "
@@ -74,8 +48,9 @@ TEST_F(CliGpuBackend, GlWithoutOpenGlIsAUsageError) {
 }
 
 TEST_F(CliGpuBackend, AutoWithoutOpenGlFallsBackToCpuWithOneWarning) {
-  const Result r = lobe("LOBE_GL_DISABLE=1", "fit " + kSmallFit + " -o " + path("p.lobe") +
-                                                 " --backend auto --report " + path("r.json"));
+  const CliResult r = lobe(
+      "fit " + kSmallFit + " -o " + path("p.lobe") + " --backend auto --report " + path("r.json"),
+      "LOBE_GL_DISABLE=1");
   ASSERT_EQ(r.code, 0) << r.err;
   int warnings = 0;
   std::size_t at = 0;
@@ -96,7 +71,7 @@ TEST_F(CliGpuBackend, AutoWithoutOpenGlFallsBackToCpuWithOneWarning) {
 }
 
 TEST_F(CliGpuBackend, UnknownBackendIsAUsageError) {
-  const Result r = lobe("", "fit " + kSmallFit + " -o " + path("p.lobe") + " --backend vulkan");
+  const CliResult r = lobe("fit " + kSmallFit + " -o " + path("p.lobe") + " --backend vulkan");
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(lineCount(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("--backend must be cpu, gl or auto, got 'vulkan'"), std::string::npos)
@@ -104,8 +79,8 @@ TEST_F(CliGpuBackend, UnknownBackendIsAUsageError) {
 }
 
 TEST_F(CliGpuBackend, EvalGlWithoutOpenGlIsAUsageError) {
-  ASSERT_EQ(lobe("", "fit " + kSmallFit + " -o " + path("p.lobe")).code, 0);
-  const Result r = lobe("LOBE_GL_DISABLE=1", "eval " + path("p.lobe") + " --backend gl --json");
+  ASSERT_EQ(lobe("fit " + kSmallFit + " -o " + path("p.lobe")).code, 0);
+  const CliResult r = lobe("eval " + path("p.lobe") + " --backend gl --json", "LOBE_GL_DISABLE=1");
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(r.err,
             "lobe: eval: --backend gl: OpenGL 4.3 core is not available (disabled by "
@@ -123,11 +98,11 @@ TEST_F(CliGpuBackend, GlFitReachesTheCpuSeRatio) {
   const std::string fit =
       "fit @default:16 --no-hierarchy --lobes 4 --joint-iterations 40 "
       "--lm-iterations 0 ";
-  const Result cpu =
-      lobe("", fit + "-o " + path("cpu.lobe") + " --backend cpu --report " + path("cpu.json"));
+  const CliResult cpu =
+      lobe(fit + "-o " + path("cpu.lobe") + " --backend cpu --report " + path("cpu.json"));
   ASSERT_EQ(cpu.code, 0) << cpu.err;
-  const Result gl =
-      lobe("", fit + "-o " + path("gl.lobe") + " --backend gl --report " + path("gl.json"));
+  const CliResult gl =
+      lobe(fit + "-o " + path("gl.lobe") + " --backend gl --report " + path("gl.json"));
   ASSERT_EQ(gl.code, 0) << gl.err;
   const nlohmann::json jc = report("cpu.json"), jg = report("gl.json");
   EXPECT_EQ(jc.value("backend", ""), "cpu");
@@ -141,8 +116,8 @@ TEST_F(CliGpuBackend, GlFitReachesTheCpuSeRatio) {
 
   // eval's error passes on either backend: the same sums to float rounding
   // (one E_err per texel, each exact to about 1e-6 relative).
-  const Result ec = lobe("", "eval " + path("gl.lobe") + " --json --backend cpu");
-  const Result eg = lobe("", "eval " + path("gl.lobe") + " --json --backend gl");
+  const CliResult ec = lobe("eval " + path("gl.lobe") + " --json --backend cpu");
+  const CliResult eg = lobe("eval " + path("gl.lobe") + " --json --backend gl");
   ASSERT_EQ(ec.code, 0) << ec.err;
   ASSERT_EQ(eg.code, 0) << eg.err;
   const double evalCpu = nlohmann::json::parse(ec.out)["se_ratio_percent"].get<double>();

@@ -4,18 +4,15 @@
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "CliRun.h"
 #include "lobe/io/BtfSource.h"
 #include "lobe/io/Input.h"
 
@@ -23,41 +20,16 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code;
-  std::string out, err;
-};
+using lobe::testing::CliResult;
 
-class CliInput : public ::testing::Test {
+class CliInput : public lobe::testing::CliTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("lobe-cli-input-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_ / "cache");
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
-  Result lobe(const std::string& args) const {
-    const std::string out = path("stdout"), err = path("stderr");
-    const std::string cmd = "LOBE_CACHE_DIR=" + path("cache") + " " + LOBE_CLI_PATH + " " + args +
-                            " >" + out + " 2>" + err;
-    const int status = std::system(cmd.c_str());
-    auto slurp = [](const std::string& p) {
-      std::ifstream in(p);
-      return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    };
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-  }
   std::vector<std::string> cacheFiles() const {
     std::vector<std::string> names;
     for (const auto& e : fs::directory_iterator(dir_ / "cache"))
       names.push_back(e.path().filename());
     return names;
   }
-  fs::path dir_;
 };
 
 std::vector<float> readImage(const std::string& p, int& w, int& h) {
@@ -82,8 +54,8 @@ TEST_F(CliInput, EveryLayoutIsDetectedAndDescribed) {
       {"native", "", "native", "n.lbtf"}};
   for (const Case& c : cases) {
     const std::string target = path(c.target);
-    Result r = lobe("sample -o " + target + " --layout " + c.layout + " --size 5" +
-                    (c.image.empty() ? "" : " --image " + c.image));
+    CliResult r = lobe("sample -o " + target + " --layout " + c.layout + " --size 5" +
+                       (c.image.empty() ? "" : " --image " + c.image));
     ASSERT_EQ(r.code, 0) << c.layout << ": " << r.err;
     r = lobe("info " + target + " --json");
     ASSERT_EQ(r.code, 0) << c.layout << ": " << r.err;
@@ -112,7 +84,8 @@ TEST_F(CliInput, SliceOfABtfMatchesTheExactDecode) {
     char light[64], view[64];
     std::snprintf(light, sizeof light, "%.6f,%.6f", l.thetaDeg, l.phiDeg);
     std::snprintf(view, sizeof view, "%.6f,%.6f", v.thetaDeg, v.phiDeg);
-    const Result r = lobe("slice " + btf + " --light " + light + " --view " + view + " -o " + img);
+    const CliResult r =
+        lobe("slice " + btf + " --light " + light + " --view " + view + " -o " + img);
     ASSERT_EQ(r.code, 0) << r.err;
     int w = 0, h = 0;
     const std::vector<float> got = readImage(img, w, h);
@@ -132,7 +105,7 @@ TEST_F(CliInput, SliceOfABtfMatchesTheExactDecode) {
 
 TEST_F(CliInput, UnmeasuredPairNamesTheNearest) {
   ASSERT_EQ(lobe("sample -o " + path("f") + " --layout ubo2003 --image png --size 2").code, 0);
-  const Result r = lobe("slice " + path("f") + " --light 31,2 --view 45,20 -o " + path("x.png"));
+  const CliResult r = lobe("slice " + path("f") + " --light 31,2 --view 45,20 -o " + path("x.png"));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("nearest is light 30,0 view 45,20"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
@@ -150,7 +123,7 @@ TEST_F(CliInput, BadInputsExitTwoWithOneLineAndLeaveNoCache) {
     fs::copy_file(btf, t, fs::copy_options::overwrite_existing);
     fs::resize_file(t, cut);
     for (const std::string& cmd : {"info " + t, "fit " + t + " -o " + path("x.lobe")}) {
-      const Result r = lobe(cmd);
+      const CliResult r = lobe(cmd);
       EXPECT_EQ(r.code, 2) << cmd << " cut at " << cut << ": " << r.err;
       EXPECT_EQ(r.err.find("lobe: " + t), 0u) << r.err;
       EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
@@ -161,7 +134,7 @@ TEST_F(CliInput, BadInputsExitTwoWithOneLineAndLeaveNoCache) {
   // A folder with a missing image; an empty folder.
   ASSERT_EQ(lobe("sample -o " + path("m") + " --layout utia --size 2").code, 0);
   fs::remove(path("m/tv000_pv000/tl000_pl000_tv000_pv000.png"));
-  Result r = lobe("info " + path("m"));
+  CliResult r = lobe("info " + path("m"));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("tl000_pl000_tv000_pv000.png"), std::string::npos) << r.err;
   fs::create_directories(path("empty"));

@@ -4,12 +4,9 @@
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -17,29 +14,21 @@
 #include <string>
 #include <vector>
 
+#include "CliRun.h"
+
 namespace {
 
 namespace fs = std::filesystem;
+using lobe::testing::CliResult;
+using lobe::testing::slurp;
 using nlohmann::json;
-
-struct Result {
-  int code;
-  std::string out, err;
-};
-
-std::string slurp(const std::string& p) {
-  std::ifstream in(p);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
 
 // Two fits (4x4 texels, J = 2, one pass, optimized and fixed: about 3 s each) and one eval with
 // both baselines, shared by every test of the suite.
-class CliReport : public ::testing::Test {
+class CliReport : public lobe::testing::CliSuiteTest<CliReport> {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("lobe-cli-report-" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_ / "cache");
+    CliSuiteTest::SetUpTestSuite();
     const std::string fit = "fit @default:4 --lobes 2 --passes 1 ";
     setup_ = lobe(fit + "-o " + path("opt.lobe") + " --report " + path("opt.json"));
     if (setup_.code == 0)
@@ -50,17 +39,8 @@ class CliReport : public ::testing::Test {
       std::ofstream(path("eval.json")) << setup_.out;
     }
   }
-  static void TearDownTestSuite() { fs::remove_all(dir_); }
   void SetUp() override { ASSERT_EQ(setup_.code, 0) << setup_.err; }
 
-  static std::string path(const std::string& name) { return (dir_ / name).string(); }
-  static Result lobe(const std::string& args) {
-    const std::string out = path("stdout"), err = path("stderr");
-    const std::string cmd = "LOBE_CACHE_DIR=" + path("cache") + " " + LOBE_CLI_PATH + " " + args +
-                            " >" + out + " 2>" + err;
-    const int status = std::system(cmd.c_str());
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-  }
   static std::string write(const std::string& name, const std::string& text) {
     std::ofstream(path(name)) << text;
     return path(name);
@@ -71,8 +51,7 @@ class CliReport : public ::testing::Test {
            "#/baselines/0' '" + path("eval.json") + "#/baselines/1'";
   }
 
-  static inline fs::path dir_;
-  static inline Result setup_;
+  static inline CliResult setup_;
 };
 
 std::vector<std::string> pointsAttributes(const std::string& svg) {
@@ -86,8 +65,8 @@ std::vector<std::string> pointsAttributes(const std::string& svg) {
 
 TEST_F(CliReport, SvgDrawsBothFitsAndBothBaselines) {
   const std::string svg = path("plot.svg");
-  const Result r = lobe("report " + runs() + " -o " + svg + " --title 'Default sample, 4x4'" +
-                        " --labels optimized,fixed,PCA,Tucker");
+  const CliResult r = lobe("report " + runs() + " -o " + svg + " --title 'Default sample, 4x4'" +
+                           " --labels optimized,fixed,PCA,Tucker");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out, svg + "\n");
   const std::string text = slurp(svg);
@@ -124,7 +103,7 @@ TEST_F(CliReport, SvgDrawsBothFitsAndBothBaselines) {
 
 TEST_F(CliReport, PngHasTheRequestedSize) {
   const std::string png = path("plot.png");
-  const Result r = lobe("report " + runs() + " -o " + png + " --width 640 --height 400");
+  const CliResult r = lobe("report " + runs() + " -o " + png + " --width 640 --height 400");
   ASSERT_EQ(r.code, 0) << r.err;
   auto in = OIIO::ImageInput::open(png);
   ASSERT_TRUE(in) << OIIO::geterror();
@@ -166,7 +145,7 @@ TEST_F(CliReport, BadInputIsExitTwoWithOneLineNamingTheFileAndKey) {
       {good + " -o " + path("x.svg") + " --width 10", "--width expects pixels in 200..8192"},
   };
   for (const Case& c : cases) {
-    const Result r = lobe("report " + c.args);
+    const CliResult r = lobe("report " + c.args);
     EXPECT_EQ(r.code, 2) << c.args << ": " << r.err;
     EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << ": " << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
