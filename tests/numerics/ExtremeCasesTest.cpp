@@ -51,6 +51,7 @@ Eigen::Vector3d halfwayLobe(const Eigen::Vector3d& l, const Eigen::Vector3d& v,
 struct FitResult {
   std::vector<double> params;
   std::vector<double> errors;
+  std::vector<double> norm2;  // E_err of the zero model, per texel
   FitOutcome outcome;
 };
 
@@ -60,8 +61,18 @@ FitResult fitAll(const Btf& btf, const FitSettings& s) {
   FitResult r;
   r.outcome = fitter.fit(allTexels(btf), r.params);
   r.errors = fitter.errors(allTexels(btf), r.params);
+  r.norm2 = fitter.norm2();
   expectFitIsSane(btf, s, fitter, r.params, r.errors);
   return r;
+}
+
+// From extreme parameters x: GL == CPU there, then a refit that stays sane.
+void refitFrom(const Btf& btf, const FitSettings& s, std::vector<double> x) {
+  expectGlMatchesCpu(btf, s.layout(), x);
+  CpuGradientBackend backend;
+  TexelFitter fitter(backend, btf, s);
+  fitter.refine(allTexels(btf), x);
+  expectFitIsSane(btf, s, fitter, x, fitter.errors(allTexels(btf), x));
 }
 
 TEST(ExtremeCases, BandwidthsAtBothBounds) {
@@ -88,11 +99,7 @@ TEST(ExtremeCases, BandwidthsAtBothBounds) {
     for (int t = 0; t < sharp.texelCount(); ++t)
       for (int j = 0; j < L.J; ++j)
         for (int n = 0; n < L.Np; ++n) x[std::size_t(t) * L.size() + L.lambda(j, n)] = lambda;
-    expectGlMatchesCpu(sharp, L, x);
-    CpuGradientBackend backend;
-    TexelFitter fitter(backend, sharp, s);
-    fitter.refine(allTexels(sharp), x);
-    expectFitIsSane(sharp, s, fitter, x, fitter.errors(allTexels(sharp), x));
+    refitFrom(sharp, s, x);
   }
 }
 
@@ -142,11 +149,7 @@ TEST(ExtremeCases, ParameterizationNearAlpha1LPlusAlpha2VEqualsZero) {
         x[std::size_t(t) * L.size() + L.alpha(n, 0)] = 1.0;
         x[std::size_t(t) * L.size() + L.alpha(n, 1)] = -1.0 + offset;
       }
-    expectGlMatchesCpu(btf, L, x);
-    CpuGradientBackend backend;
-    TexelFitter fitter(backend, btf, s);
-    fitter.refine(allTexels(btf), x);
-    expectFitIsSane(btf, s, fitter, x, fitter.errors(allTexels(btf), x));
+    refitFrom(btf, s, x);
   }
 }
 
@@ -163,9 +166,7 @@ TEST(ExtremeCases, AllBlackTexelsAndOneSaturatedTexel) {
     EXPECT_EQ(r.errors[t], 0.0) << "black texel " << t << " is not reconstructed as black";
   }
   // A constant is one lobe of zero bandwidth: the saturated texel is fitted closely.
-  CpuGradientBackend backend;
-  TexelFitter fitter(backend, btf, s);
-  EXPECT_LT(r.errors[4], 1e-6 * fitter.norm2()[4]);
+  EXPECT_LT(r.errors[4], 1e-6 * r.norm2[4]);
   expectGlMatchesCpu(btf, L, r.params);
 }
 
@@ -183,10 +184,8 @@ TEST(ExtremeCases, DynamicRangeFrom1eMinus6To1e6) {
       });
   const FitSettings s = quickSettings(3);
   const FitResult r = fitAll(btf, s);
-  CpuGradientBackend backend;
-  TexelFitter fitter(backend, btf, s);
   std::vector<double> se(4);
-  for (int t = 0; t < 4; ++t) se[t] = 100.0 * r.errors[t] / fitter.norm2()[t];
+  for (int t = 0; t < 4; ++t) se[t] = 100.0 * r.errors[t] / r.norm2[t];
   const double reference = se[2];
   for (int t = 0; t < 4; ++t) {
     EXPECT_LT(se[t], 1.0) << "scale " << scales[t];

@@ -1,8 +1,3 @@
-// GCC 12 with -march=native on AVX-512 reports false -Wmaybe-uninitialized warnings inside
-// Eigen's double GEMM kernels (avx512fintrin.h). Silence them only for the Eigen headers, which
-// must be first seen here (our own header includes Eigen/Core through Btf.h).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include "lobe/baseline/TensorBaseline.h"
 
 #include <tbb/parallel_for.h>
@@ -22,8 +17,6 @@
 
 #include "lobe/metrics/Metrics.h"
 #include "lobe/util/Error.h"
-
-#pragma GCC diagnostic pop
 
 namespace lobe::baseline {
 namespace {
