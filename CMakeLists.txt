@@ -14,6 +14,7 @@ option(LOBE_NATIVE "Tune for the build machine's CPU (-march=native)" ON)
 option(LOBE_BUILD_TESTS "Build the test suite" ON)
 option(LOBE_BUILD_BENCH "Build the benchmarks" ON)
 option(LOBE_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(LOBE_BUILD_GUI "Build lobe-studio, the Qt6 desktop application" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
@@ -22,6 +23,9 @@ find_package(OpenImageIO REQUIRED)
 find_package(LBFGSB REQUIRED)
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+if(LOBE_BUILD_GUI)
+  find_package(Qt6 6.4 REQUIRED COMPONENTS Widgets OpenGLWidgets Charts Svg Test)
+endif()
 
 # Compiler warnings for every project target (STYLE.md: -Wall -Wextra clean).
 add_library(lobe_warnings INTERFACE)
@@ -46,6 +50,9 @@ endif()
 
 add_subdirectory(core)
 add_subdirectory(gpu)
+if(LOBE_BUILD_GUI)
+  add_subdirectory(ui)
+endif()
 add_subdirectory(app)
 
 if(LOBE_BUILD_TESTS)
@@ -55,3 +62,5 @@ endif()
 if(LOBE_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+include(Packaging)

@@ -2,3 +2,10 @@ file(GLOB LOBE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lobe/*.
 add_executable(lobe ${LOBE_CLI_SOURCES})
 target_link_libraries(lobe PRIVATE lobe::core lobe::gpu lobe::warnings)
 install(TARGETS lobe RUNTIME DESTINATION bin)
+
+if(LOBE_BUILD_GUI)
+  file(GLOB LOBE_STUDIO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lobe-studio/*.cpp)
+  add_executable(lobe-studio ${LOBE_STUDIO_SOURCES})
+  target_link_libraries(lobe-studio PRIVATE lobe::ui lobe::warnings)
+  install(TARGETS lobe-studio RUNTIME DESTINATION bin)
+endif()

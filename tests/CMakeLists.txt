@@ -23,6 +23,24 @@ lobe_add_test_folder(io)
 lobe_add_test_folder(numerics lobe::gpu)
 # GPU tests run on llvmpipe in CI and never skip: no GL 4.3 context is a failure.
 lobe_add_test_folder(gpu lobe::gpu)
+# Qt Test tests of lobe-studio's widgets (label ui), see tests/ui/CMakeLists.txt.
+if(LOBE_BUILD_GUI)
+  add_subdirectory(ui)
+endif()
+
+# The desktop entry and the AppStream metadata that the .deb installs (label packaging).
+if(LOBE_BUILD_GUI)
+  find_program(LOBE_DESKTOP_FILE_VALIDATE desktop-file-validate REQUIRED)
+  find_program(LOBE_APPSTREAMCLI appstreamcli REQUIRED)
+  add_test(NAME packaging.desktop_entry
+           COMMAND ${LOBE_DESKTOP_FILE_VALIDATE}
+                   ${CMAKE_SOURCE_DIR}/packaging/org.lobestudio.LobeStudio.desktop)
+  add_test(NAME packaging.appstream_metainfo
+           COMMAND ${LOBE_APPSTREAMCLI} validate --no-net --explain
+                   ${CMAKE_SOURCE_DIR}/packaging/org.lobestudio.LobeStudio.metainfo.xml)
+  set_tests_properties(packaging.desktop_entry packaging.appstream_metainfo
+                       PROPERTIES LABELS packaging)
+endif()
 
 # libFuzzer smoke run (docs/FUZZING.md), only where clang++-14 is installed:
 # builds fuzz/ into the build tree and runs each target for 15 s.

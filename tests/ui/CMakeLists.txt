@@ -1,0 +1,29 @@
+# Qt Test tests that drive lobe-studio's real widgets (label ui). One executable
+# per *Test.cpp (each ends with QTEST_MAIN and includes its .moc). Files named
+# *GlTest.cpp need an OpenGL context and run under Xvfb, started by the test
+# command itself (xvfb-run); the others run on the offscreen platform.
+set(CMAKE_AUTOMOC ON)
+find_program(LOBE_XVFB_RUN xvfb-run REQUIRED)
+file(GLOB LOBE_UI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*Test.cpp)
+file(GLOB LOBE_UI_TEST_HELPERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.h)
+foreach(source ${LOBE_UI_TEST_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  set(target lobe_ui_${name})
+  add_executable(${target} ${source} ${LOBE_UI_TEST_HELPERS})
+  target_link_libraries(${target} PRIVATE lobe::ui lobe::warnings Qt6::Test)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                                               ${CMAKE_SOURCE_DIR}/tests/common)
+  target_compile_definitions(${target} PRIVATE LOBE_CLI_PATH="$<TARGET_FILE:lobe>"
+                                               LOBE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_dependencies(${target} lobe)
+  if(name MATCHES "GlTest$")
+    add_test(NAME ui.${name}
+             COMMAND ${LOBE_XVFB_RUN} -a -s "-screen 0 1920x1200x24" $<TARGET_FILE:${target}>)
+    # xvfb-run -a picks a free display number racily: one Xvfb test at a time.
+    set_tests_properties(ui.${name} PROPERTIES RESOURCE_LOCK xvfb)
+  else()
+    add_test(NAME ui.${name} COMMAND ${target})
+    set_tests_properties(ui.${name} PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen)
+  endif()
+  set_tests_properties(ui.${name} PROPERTIES LABELS ui TIMEOUT 900)
+endforeach()
