@@ -3,6 +3,7 @@
 
 #include "Cli.h"
 #include "CliArgs.h"
+#include "ExportCommand.h"
 #include "RenderCommand.h"
 #include "ReportCommand.h"
 
@@ -29,6 +30,7 @@
 #include "lobe/btf/Btf.h"
 #include "lobe/btf/TexelStore.h"
 #include "lobe/fit/CpuGradientBackend.h"
+#include "lobe/fit/FitResult.h"
 #include "lobe/fit/HierarchicalFitter.h"
 #include "lobe/fit/ModelSelection.h"
 #include "lobe/fit/TexelFitter.h"
@@ -69,6 +71,8 @@ const char* kUsage =
     "  report REPORT.json [REPORT2.json ...] -o PLOT.svg|PLOT.png [--title T] [--labels A,B,...]\n"
     "  render PROJECT (--light T,P --view T,P | --scene SCENE.json) -o IMAGE [--backend gl|cpu]\n"
     "      [--mode filter|reconstruct|raw] [--level N] [--size WxH] [--input INPUT]\n"
+    "  export PROJECT --preset exr|gltf|unity|unreal|godot [--scene SCENE.json] -o DIR\n"
+    "      [--input INPUT|none] [--json]\n"
     "INPUT: an image folder (UBO2003, UTIA, ATRIUM), a UBO2014 .btf, a native store (.lbtf),\n"
     "       or @default (the embedded sample) / @MATERIAL[:SIZE]\n";
 
@@ -245,18 +249,6 @@ std::string hex64(std::uint64_t v) {
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
   return buf;
-}
-
-nlohmann::json levelsReport(const HierarchyState& st) {
-  json levels = json::array();
-  for (const LevelStats& l : st.stats)
-    levels.push_back({{"level", l.level},
-                      {"width", l.width},
-                      {"height", l.height},
-                      {"se_ratio_percent", l.seRatioPercent},
-                      {"seconds", l.seconds},
-                      {"passes", l.passes}});
-  return levels;
 }
 
 // --target-se without --lobes: after the trials pick J, a fit that misses the
@@ -547,53 +539,26 @@ int cmdFit(int argc, char** argv) {
     }
   }
 
-  const TexelStore& top = fitter.store(fitter.levelCount() - 1);
-  Project project;
-  project.input = input;
-  project.settings = s;
-  project.hierarchy = h.toJson();
-  project.width = top.width();
-  project.height = top.height();
-  project.params = state.params.back();
-  for (std::size_t i = 0; i + 1 < state.params.size(); ++i)
-    project.levels.push_back(
-        {fitter.store(int(i)).width(), fitter.store(int(i)).height(), state.params[i]});
-  const ParameterLayout L = s.layout();
-  const metrics::ErrorSums sums =
-      levelErrorSums(top, s, quantiseToHalf(L, project.params), backend, inputMax, h.bandTexels);
-  const std::size_t bytesParams = metrics::parameterBytes(top.texelCount(), L.J, L.Np);
-  const std::size_t bytesRaw = top.dataBytes();
-  json report;
-  report["se_ratio_percent"] = metrics::seRatioPercent(sums);
-  report["psnr_db"] = metrics::psnrDb(sums);
-  report["bytes_params"] = bytesParams;
-  report["bytes_raw"] = bytesRaw;
-  report["compression_ratio"] = metrics::compressionRatio(bytesRaw, bytesParams);
-  report["fit_seconds"] = gGrowth.secondsBefore + state.seconds;
-  report["lobes"] = s.lobes;
-  report["variates"] = s.variates;
-  report["parameterization"] = toString(s.parameterization);
-  report["hierarchy"] = h.enabled;
-  report["smooth"] = h.smoothness.beta;
-  report["levels"] = levelsReport(state);
-  report["trace"] = trace;
-  report["backend"] = backend.name();
-  if (!glRenderer.empty()) report["gl_renderer"] = glRenderer;
-  report["threads"] = usedThreads;
-  report["seed"] = s.seed;
-  report["version"] = LOBE_VERSION;
-  report["abnormal_terminations"] = state.abnormal;
+  FitRunInfo run;
+  run.input = input;
+  run.settings = s;
+  run.hierarchy = h;
+  run.trace = trace;
+  run.secondsBefore = gGrowth.secondsBefore;
+  run.glRenderer = glRenderer;
+  run.threads = usedThreads;
+  Project project = assembleProject(fitter, state, run, backend, inputMax);
+  json& report = project.report;
   if (growOnMiss) {
     report["model_selection"] = gGrowth.selection;
     report["model_selection"]["rounds"] = gGrowth.rounds;
   }
-  if (targetSe > 0) report["target_met"] = metrics::seRatioPercent(sums) <= targetSe;
+  if (targetSe > 0) report["target_met"] = report["se_ratio_percent"].get<double>() <= targetSe;
   if (state.abnormal > 0)
     log::info("fit: " + std::to_string(state.abnormal) +
               " L-BFGS-B solves ended abnormally (no decrease along the search direction); "
               "each kept its best point");
   report["stopped"] = hitTimeLimit ? "time-limit" : reachedTarget ? "target-se" : "converged";
-  project.report = report;
   saveProject(output, project);
   if (state.done) std::filesystem::remove(checkpointPath);
   if (a.has("--report")) writeJson(a.get("--report"), report);
@@ -783,6 +748,7 @@ int run(int argc, char** argv) {
     if (cmd == "eval") return cmdEval(argc, argv);
     if (cmd == "report") return cmdReport(argc, argv);
     if (cmd == "render") return cmdRender(argc, argv);
+    if (cmd == "export") return cmdExport(argc, argv);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::fputs(kUsage, stdout);
       return 0;

@@ -11,10 +11,16 @@
 // same code reads shared memory in a compute shader and filtered textures in a
 // fragment shader:
 
+#ifndef SRBF_ACCESSORS_DEFINED  // defined by includers without prototypes (Godot)
 vec3 srbfMu(int j);                 // mu_j, RGB
 vec3 srbfCentreHat(int j, int n);   // xi_jn / |xi_jn| (unit length)
 float srbfLambda(int j, int n);     // lambda_jn
 vec2 srbfAlpha(int n);              // (alpha_1n, alpha_2n)
+#endif
+
+// Portable across GLSL, HLSL (through the macros of shaders/export/header.hlsl) and
+// Godot's shading language (core/export/ShaderGenerator): no one-argument vector
+// splats, no GLSL-only built-ins beyond those the HLSL header maps (docs/EXPORT.md).
 
 // Eq. (12) with the continuous guard of ModelConstants.h:
 // psi = u / sqrt(|u|^2 + eps^2), u = alpha_1 l + alpha_2 v. invS = 1 / sqrt(...),
@@ -55,7 +61,7 @@ vec3 srbfEvaluate(vec3 l, vec3 v) {
   vec3 psi[LOBE_NP];
   float invS[LOBE_NP];
   srbfPsiAll(l, v, psi, invS);
-  vec3 rhoHat = vec3(0.0);
+  vec3 rhoHat = vec3(0.0, 0.0, 0.0);
   for (int j = 0; j < LOBE_J; ++j) rhoHat += srbfMu(j) * srbfLobe(srbfExponent(j, psi));
   return rhoHat;
 }

@@ -16,6 +16,10 @@ foreach(source ${LOBE_UI_TEST_SOURCES})
   target_compile_definitions(${target} PRIVATE LOBE_CLI_PATH="$<TARGET_FILE:lobe>"
                                                LOBE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(${target} lobe)
+  # MainWindowTest runs the lobe-studio binary (next to lobe) by its command line.
+  if(TARGET lobe-studio)
+    add_dependencies(${target} lobe-studio)
+  endif()
   if(name MATCHES "GlTest$")
     add_test(NAME ui.${name}
              COMMAND ${LOBE_XVFB_RUN} -a -s "-screen 0 1920x1200x24" $<TARGET_FILE:${target}>)

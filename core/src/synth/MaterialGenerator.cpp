@@ -305,6 +305,32 @@ Surface buildFabric(const MaterialSpec& spec) {
   return s;
 }
 
+// Grey glazed tiles: square tiles about 8 texels across, flat and uniform (one
+// grey, one roughness, the same glaze everywhere), separated by recessed grout
+// about 1.5 texels wide that is rougher, darker and noisy. Every colour is grey
+// (R = G = B), so the material is grey throughout and uniform on the tile faces.
+Surface buildTiles(const MaterialSpec& spec) {
+  Surface s(spec.width, spec.height);
+  const Noise noise(spec.seed);
+  const int tx = std::max(1, int(std::lround(spec.width / 8.0)));
+  const int ty = std::max(1, int(std::lround(spec.height / 8.0)));
+  const int gx = cellsFor(spec.width, 1.5), gy = cellsFor(spec.height, 1.5);
+  constexpr double kGroutHalf = 0.1;  // of a tile: 1.6 texels of grout at 8 texels a tile
+  forEachFineSample(s, [&](std::size_t k, double u, double v) {
+    const double a = u * tx - std::floor(u * tx), b = v * ty - std::floor(v * ty);
+    const double edge = std::min({a, 1.0 - a, b, 1.0 - b});  // 0 on the tile border
+    const double face = smoothstep(kGroutHalf * 0.6, kGroutHalf, edge);
+    const double grain = noise.fbm(u, v, gx, gy, 2, 71);
+    s.height[k] = float(0.6 * face + 0.1 * (1.0 - face) * grain);
+    const float grey = float(0.55 * face + (0.22 + 0.1 * grain) * (1.0 - face));
+    s.albedo[k] = Vec3::Constant(grey);
+    s.alpha[k] = float(0.1 * face + 0.7 * (1.0 - face));
+    s.f0[k] = float(0.05 * face + 0.03 * (1.0 - face));
+  });
+  finishSurface(s);
+  return s;
+}
+
 // ---- Rays over the height field ----
 
 // First hit of the view ray through (x, y) on the top plane z = hMax, going
@@ -495,7 +521,7 @@ Btf buildHdr(const MaterialSpec& spec, const Sampling& sampling) {
 }  // namespace
 
 std::vector<std::string> materialNames() {
-  return {"default", "fabric", "black", "hdr"};
+  return {"default", "fabric", "black", "hdr", "tiles"};
 }
 
 Btf generate(const MaterialSpec& spec, const Sampling& sampling) {
@@ -517,6 +543,8 @@ Btf generate(const MaterialSpec& spec, const Sampling& sampling) {
     btf = Btf(spec.width, spec.height, sampling);
   } else if (spec.name == "hdr") {
     btf = buildHdr(spec, sampling);
+  } else if (spec.name == "tiles") {
+    btf = render(buildTiles(spec), spec, sampling);
   } else {
     std::string known;
     for (const std::string& n : materialNames()) known += (known.empty() ? "" : ", ") + n;

@@ -50,6 +50,8 @@ struct MaterialSpec {
 //   "black":   all zeros (stability tests).
 //   "hdr":     "default" scaled by 10^e per block of texels, e spread over
 //              [-6, 6], so values span about 1e-9 .. 1e6 (stability tests).
+//   "tiles":   grey glazed tiles: flat uniform tile faces, recessed rough noisy
+//              grout; grey everywhere (export tests and benchmarks).
 std::vector<std::string> materialNames();
 
 // Throws lobe::InputError for an unknown name, a size outside 1..8192 or an

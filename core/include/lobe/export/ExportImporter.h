@@ -1,0 +1,24 @@
+#pragma once
+// Reads an export back (docs/EXPORT.md): the manifest and the OpenEXR texture
+// arrays, every mip, with constants filled in, so that the round trip can be
+// rendered and compared with the project it came from (tests/gpu).
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "lobe/export/ExportModel.h"
+
+namespace lobe::exports {
+
+struct ImportedExport {
+  nlohmann::json manifest;
+  ParameterLayout layout;
+  int firstMip = 0;
+  std::vector<ExportLevel> levels;  // finest first, layout.size() numbers per texel
+};
+
+// Throws InputError("<file>: <problem>") for a missing or inconsistent file.
+ImportedExport importExport(const std::string& dir);
+
+}  // namespace lobe::exports

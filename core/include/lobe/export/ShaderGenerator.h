@@ -1,0 +1,33 @@
+#pragma once
+// The reconstruction function of an export in GLSL, HLSL and Godot's shading
+// language, generated from the one SRBF evaluation the renderer and the fitter use
+// (shaders/common/srbf.glsl) and small per-language headers (shaders/export/):
+// no second hand-written copy of the model. The generated accessors are
+// specialised to the export: J, Np and every constant parameter are compiled in,
+// the rest is read from the texture arrays (docs/EXPORT.md, "Shader code").
+
+#include <functional>
+#include <string>
+#include <string_view>
+
+#include "lobe/export/ExportModel.h"
+
+namespace lobe::exports {
+
+enum class ShaderLanguage { Glsl, Hlsl, Godot };
+
+// Reads a file of shaders/ by its path relative to it ("common/srbf.glsl"); the
+// CLI and the GUI pass gpu::embeddedShaderSource (the build's embedded copy).
+using ShaderSourceReader = std::function<std::string(std::string_view path)>;
+
+struct ShaderOptions {
+  ShaderLanguage language = ShaderLanguage::Glsl;
+  int maxLights = 8;  // the shading function's light loop
+};
+
+// The complete text of the generated shader (a library for GLSL and HLSL: no
+// #version, no entry point; a `shader_type spatial` material for Godot).
+std::string generateShader(const ExportModel& model, const ShaderOptions& options,
+                           const ShaderSourceReader& read);
+
+}  // namespace lobe::exports

@@ -1,0 +1,72 @@
+#include "lobe/fit/FitResult.h"
+
+#include "lobe/metrics/Metrics.h"
+#include "lobe/util/Error.h"
+
+namespace lobe {
+
+using nlohmann::json;
+
+json levelsReport(const HierarchyState& state) {
+  json levels = json::array();
+  for (const LevelStats& l : state.stats)
+    levels.push_back({{"level", l.level},
+                      {"width", l.width},
+                      {"height", l.height},
+                      {"se_ratio_percent", l.seRatioPercent},
+                      {"seconds", l.seconds},
+                      {"passes", l.passes}});
+  return levels;
+}
+
+Project assembleProject(const HierarchicalFitter& fitter, const HierarchyState& state,
+                        const FitRunInfo& run, GradientBackend& backend, double inputMax) {
+  const int levels = fitter.levelCount();
+  if (state.params.size() != std::size_t(levels))
+    throw WorkError(run.input + ": the fit stopped at level " + std::to_string(state.level + 1) +
+                    " of " + std::to_string(levels) + "; there is no finest level to save");
+  const FitSettings& s = run.settings;
+  const HierarchySettings& h = run.hierarchy;
+  const TexelStore& top = fitter.store(levels - 1);
+  Project project;
+  project.input = run.input;
+  project.settings = s;
+  project.hierarchy = h.toJson();
+  project.width = top.width();
+  project.height = top.height();
+  project.params = state.params.back();
+  for (std::size_t i = 0; i + 1 < state.params.size(); ++i)
+    project.levels.push_back(
+        {fitter.store(int(i)).width(), fitter.store(int(i)).height(), state.params[i]});
+  const ParameterLayout L = s.layout();
+  // The SE ratio (MODEL.md, Metrics) of what is kept: centres normalised,
+  // numbers rounded to half.
+  const metrics::ErrorSums sums =
+      levelErrorSums(top, s, quantiseToHalf(L, project.params), backend, inputMax, h.bandTexels);
+  const std::size_t bytesParams = metrics::parameterBytes(top.texelCount(), L.J, L.Np);
+  const std::size_t bytesRaw = top.dataBytes();
+  json report;
+  report["se_ratio_percent"] = metrics::seRatioPercent(sums);
+  report["psnr_db"] = metrics::psnrDb(sums);
+  report["bytes_params"] = bytesParams;
+  report["bytes_raw"] = bytesRaw;
+  report["compression_ratio"] = metrics::compressionRatio(bytesRaw, bytesParams);
+  report["fit_seconds"] = run.secondsBefore + state.seconds;
+  report["lobes"] = s.lobes;
+  report["variates"] = s.variates;
+  report["parameterization"] = toString(s.parameterization);
+  report["hierarchy"] = h.enabled;
+  report["smooth"] = h.smoothness.beta;
+  report["levels"] = levelsReport(state);
+  report["trace"] = run.trace;
+  report["backend"] = backend.name();
+  if (!run.glRenderer.empty()) report["gl_renderer"] = run.glRenderer;
+  report["threads"] = run.threads;
+  report["seed"] = s.seed;
+  report["version"] = LOBE_VERSION;
+  report["abnormal_terminations"] = state.abnormal;
+  project.report = report;
+  return project;
+}
+
+}  // namespace lobe

@@ -1,0 +1,136 @@
+#pragma once
+// The 3D preview (issue 6): the fitted material on a plane, sphere or cloth,
+// drawn by gpu::Renderer (section 6.3) in the widget's own OpenGL 4.3 core
+// context (adopted with gpu::GlContext::adoptCurrent), optionally beside the
+// measured data rendered the same way (RenderMode::RawData). Drag orbits the
+// camera, the wheel dollies, the light handles (or Shift / Ctrl + drag) move
+// light 1 / light 2. Without GL 4.3 it shows a message instead.
+//
+// Frames are rendered offscreen in linear radiance, read back and shown
+// through the document's exposure and gamma, so the preview matches the other
+// views' tone curve.
+
+#include <QImage>
+#include <QMetaObject>
+#include <QOpenGLWidget>
+#include <QPointF>
+#include <QTimer>
+#include <memory>
+#include <vector>
+
+#include "lobe/gpu/Camera.h"
+
+class QPainter;
+
+namespace lobe::gpu {
+class GlContext;
+class GlMesh;
+class OffscreenTarget;
+class ParameterTextures;
+class RawBtfTextures;
+class Renderer;
+}  // namespace lobe::gpu
+
+namespace lobe::ui {
+
+class StudioDocument;
+
+class PreviewView : public QOpenGLWidget {
+  Q_OBJECT
+
+ public:
+  enum class MeshKind { Plane = 0, Sphere = 1, Cloth = 2 };
+  enum class FittedMode { FilterThenReconstruct = 0, ReconstructThenFilter = 1 };
+  struct Light {
+    double elevationDeg, azimuthDeg;  // world: above the xz plane; about +y from +z towards +x
+    double irradiance;
+  };
+  static constexpr int kMaxLights = 2;
+
+  explicit PreviewView(StudioDocument* document, QWidget* parent = nullptr);
+  ~PreviewView() override;
+
+  // A 4.3 core profile with depth: what this widget asks for (main() makes it
+  // the application's default so every context shares one format).
+  static QSurfaceFormat requiredFormat();
+  // Whether this display can give such a context (tried once, on a scratch
+  // surface); if not, `why` says what it gave. Windows without it show a
+  // message instead of the preview: a QOpenGLWidget on a platform without
+  // OpenGL (offscreen, some remote displays) would take the window down.
+  static bool openGlAvailable(QString* why = nullptr);
+
+  void setMesh(MeshKind mesh);
+  MeshKind mesh() const { return mesh_; }
+  void setFittedMode(FittedMode mode);
+  FittedMode fittedMode() const { return mode_; }
+  // The measured-data render beside the fitted one.
+  void setSideBySide(bool on);
+  bool sideBySide() const { return sideBySide_; }
+  void setLightCount(int n);  // 1..kMaxLights
+  int lightCount() const { return lightCount_; }
+  Light light(int i) const { return lights_[std::size_t(i)]; }
+  void setLight(int i, const Light& light);
+  void setTiling(double repeats);
+  gpu::Camera& camera() { return camera_; }
+  void resetCamera();
+
+  // Non-empty when the preview cannot render (no GL 4.3, a failed render).
+  QString glProblem() const { return problem_; }
+  QString glRenderer() const { return renderer_; }
+  // The halves of the last frame, tone mapped (null when not rendered).
+  QImage fittedFrame() const { return fittedFrame_; }
+  QImage rawFrame() const { return rawFrame_; }
+
+ signals:
+  void statusMessage(const QString& text);
+  void lightsChanged();
+
+ protected:
+  void initializeGL() override;
+  void paintGL() override;
+  void mousePressEvent(QMouseEvent*) override;
+  void mouseMoveEvent(QMouseEvent*) override;
+  void mouseReleaseEvent(QMouseEvent*) override;
+  void wheelEvent(QWheelEvent*) override;
+
+ private:
+  void releaseGl();
+  void ensureResources();
+  QImage renderHalf(bool raw, int width, int height);
+  void paintFrame(QPainter& p, bool split, const QString& fittedNote, const QString& rawNote);
+  void paintMessage(QPainter& p, const QRect& area, const QString& text) const;
+  // Screen position (in the fitted half) of light i's handle; false if behind.
+  bool handlePosition(int i, const QSize& half, QPointF& out) const;
+  int handleAt(const QPointF& px) const;
+
+  StudioDocument* document_;
+  MeshKind mesh_ = MeshKind::Sphere;
+  // The reference order by default: on the samples seen so far, filtering the
+  // parameters of neighbouring texels whose lobes differ shows seams that the
+  // data has not (docs/GUI.md); the paper's faster order is one click away.
+  FittedMode mode_ = FittedMode::ReconstructThenFilter;
+  bool sideBySide_ = true;
+  int lightCount_ = 2;
+  std::vector<Light> lights_;
+  double tiling_ = 2.0;
+  gpu::Camera camera_;
+
+  std::unique_ptr<gpu::GlContext> gl_;
+  std::unique_ptr<gpu::ParameterTextures> parameters_;
+  std::unique_ptr<gpu::RawBtfTextures> raw_;
+  std::unique_ptr<gpu::Renderer> renderer3d_;
+  std::unique_ptr<gpu::GlMesh> glMesh_;
+  std::unique_ptr<gpu::OffscreenTarget> target_;
+  MeshKind glMeshKind_ = MeshKind::Sphere;
+  bool parametersDirty_ = true, rawDirty_ = true, rendererDirty_ = true;
+  QTimer parameterThrottle_;
+  QString problem_, renderer_, rawProblem_;
+  QImage fittedFrame_, rawFrame_;
+  QMetaObject::Connection contextConnection_;
+
+  QPointF lastPx_;
+  int draggedLight_ = -1;  // -1: orbiting
+  bool pressed_ = false;
+};
+
+}  // namespace lobe::ui

@@ -1,0 +1,200 @@
+#include "lobe/ui/StudioDocument.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "lobe/io/Input.h"
+#include "lobe/model/SrbfReference.h"
+#include "lobe/util/Error.h"
+
+namespace lobe::ui {
+
+StudioDocument::StudioDocument(QObject* parent) : QObject(parent) {
+  connect(&undo_, &QUndoStack::cleanChanged, this, [this](bool clean) { setModified(!clean); });
+}
+
+StudioDocument::~StudioDocument() = default;
+
+void StudioDocument::requireIdle(const char* what) const {
+  if (busy_) throw InputError(std::string(what) + ": a fit is running; cancel it first");
+}
+
+void StudioDocument::openInput(const QString& spec, bool keepProject) {
+  requireIdle("open");
+  const std::string s = spec.toStdString();
+  const auto source = io::openInput(s);
+  TexelStore finest = io::inputStore(*source);
+  const auto [lo, hi] = finest.valueRange();
+  auto pyramid = std::make_unique<Pyramid>(Pyramid::build(std::move(finest)));
+  // Nothing above threw: the document changes only now.
+  pyramid_ = std::move(pyramid);
+  inputMax_ = std::max(std::abs(double(lo)), std::abs(double(hi)));
+  inputSpec_ = spec;
+  picked_ = -1;
+  selection_ = {};
+  light_ = std::clamp(light_, 0, sampling().lightCount() - 1);
+  view_ = std::clamp(view_, 0, sampling().viewCount() - 1);
+  if (!keepProject && project_) closeProject();
+  emit inputChanged();
+  emit pickedTexelChanged(-1);
+  emit selectionChanged({});
+  emit pairChanged(light_, view_);
+}
+
+std::vector<float> StudioDocument::rawAbrdf(int texel) const {
+  std::vector<float> rho(store().stride());
+  store().abrdf(texel, rho.data());
+  return rho;
+}
+
+std::vector<double> StudioDocument::texelParams(int texel) const {
+  const int n = layout().size();
+  const auto first = project_->params.begin() + std::ptrdiff_t(texel) * n;
+  return {first, first + n};
+}
+
+std::vector<float> StudioDocument::fittedAbrdf(int texel) const {
+  const ParameterLayout L = layout();
+  const std::vector<double> x = texelParams(texel);
+  const Sampling& S = sampling();
+  std::vector<float> out(std::size_t(S.pairCount()) * Btf::kChannels);
+  for (int k = 0; k < S.pairCount(); ++k) {
+    const Eigen::Vector3d rgb = model::evaluate(L, x.data(), S.light(k).w, S.view(k).w);  // Eq. (8)
+    for (int c = 0; c < Btf::kChannels; ++c) out[std::size_t(k) * 3 + c] = float(rgb[c]);
+  }
+  return out;
+}
+
+double StudioDocument::texelSeRatioPercent(int texel) const {
+  const std::vector<float> raw = rawAbrdf(texel), fit = fittedAbrdf(texel);
+  const Sampling& S = sampling();
+  double num = 0.0, den = 0.0;
+  for (int k = 0; k < S.pairCount(); ++k)
+    for (int c = 0; c < Btf::kChannels; ++c) {
+      const std::size_t i = std::size_t(k) * 3 + c;
+      const double d = double(raw[i]) - double(fit[i]);
+      num += S.weight(k) * d * d;
+      den += S.weight(k) * double(raw[i]) * double(raw[i]);
+    }
+  return den > 0.0 ? 100.0 * num / den : 0.0;
+}
+
+void StudioDocument::setProject(Project project, bool keepHistory) {
+  project_ = std::move(project);
+  if (!keepHistory) {
+    undo_.clear();
+    undo_.setClean();
+  }
+  setModified(true);
+  emit projectChanged();
+}
+
+void StudioDocument::setTexelParams(const QVector<int>& texels, const std::vector<double>& packed) {
+  const std::size_t n = std::size_t(layout().size());
+  if (packed.size() != n * std::size_t(texels.size()))
+    throw WorkError("setTexelParams: " + std::to_string(packed.size()) + " values for " +
+                    std::to_string(texels.size()) + " texels of " + std::to_string(n));
+  for (qsizetype i = 0; i < texels.size(); ++i)
+    std::copy_n(packed.begin() + std::ptrdiff_t(i * n), n,
+                project_->params.begin() + std::ptrdiff_t(texels[i]) * std::ptrdiff_t(n));
+  emit parametersChanged(texels);
+}
+
+void StudioDocument::closeProject() {
+  requireIdle("close");
+  project_.reset();
+  projectPath_.clear();
+  undo_.clear();
+  setModified(false);
+  emit projectChanged();
+}
+
+void StudioDocument::openProject(const QString& path) {
+  requireIdle("open");
+  Project p = loadProject(path.toStdString());
+  if (!hasInput() || inputSpec_.toStdString() != p.input)
+    openInput(QString::fromStdString(p.input), /*keepProject=*/false);
+  if (store().width() != p.width || store().height() != p.height)
+    throw InputError(path.toStdString() + ": fitted at " + std::to_string(p.width) + "x" +
+                     std::to_string(p.height) + ", its input " + p.input + " is " +
+                     std::to_string(store().width()) + "x" + std::to_string(store().height()));
+  project_ = std::move(p);
+  projectPath_ = path;
+  undo_.clear();
+  undo_.setClean();
+  setModified(false);
+  emit projectChanged();
+}
+
+void StudioDocument::saveProject(const QString& path) {
+  lobe::saveProject(path.toStdString(), *project_);
+  projectPath_ = path;
+  undo_.setClean();
+  setModified(false);
+}
+
+void StudioDocument::setModified(bool modified) {
+  if (modified == modified_) return;
+  modified_ = modified;
+  emit modifiedChanged(modified);
+}
+
+void StudioDocument::setBusy(bool busy) {
+  if (busy == busy_) return;
+  busy_ = busy;
+  emit busyChanged(busy);
+}
+
+void StudioDocument::setPickedTexel(int texel) {
+  if (texel == picked_) return;
+  picked_ = texel;
+  emit pickedTexelChanged(texel);
+}
+
+void StudioDocument::setSelection(const QRect& region) {
+  const QRect r = region.normalized().intersected(QRect(0, 0, width(), height()));
+  if (r == selection_) return;
+  selection_ = r;
+  emit selectionChanged(r);
+}
+
+QVector<int> StudioDocument::editTargets() const {
+  QVector<int> t;
+  if (!selection_.isEmpty()) {
+    for (int y = selection_.top(); y <= selection_.bottom(); ++y)
+      for (int x = selection_.left(); x <= selection_.right(); ++x) t.push_back(y * width() + x);
+  } else if (picked_ >= 0) {
+    t.push_back(picked_);
+  }
+  return t;
+}
+
+void StudioDocument::setPair(int lightIndex, int viewIndex) {
+  if (lightIndex == light_ && viewIndex == view_) return;
+  light_ = lightIndex;
+  view_ = viewIndex;
+  emit pairChanged(light_, view_);
+}
+
+void StudioDocument::setDisplayMode(DisplayMode mode) {
+  if (mode == mode_) return;
+  mode_ = mode;
+  emit displayChanged();
+}
+
+void StudioDocument::setExposure(double stops) {
+  exposure_ = stops;
+  emit displayChanged();
+}
+
+void StudioDocument::setGamma(double gamma) {
+  gamma_ = gamma;
+  emit displayChanged();
+}
+
+void StudioDocument::setDifferenceGain(double gain) {
+  differenceGain_ = gain;
+  emit displayChanged();
+}
+
+}  // namespace lobe::ui
