@@ -37,4 +37,8 @@ set(CPACK_DEBIAN_PACKAGE_DEPENDS "libgl1-mesa-dri, libegl-mesa0, fonts-dejavu-co
 if(LOBE_BUILD_GUI)
   string(APPEND CPACK_DEBIAN_PACKAGE_DEPENDS ", qt6-qpa-plugins")
 endif()
+if(LOBE_NATIVE)
+  message(STATUS "Packaging: LOBE_NATIVE is ON, so a .deb built here runs only on CPUs with this "
+                 "machine's instruction set; configure with -DLOBE_NATIVE=OFF to distribute it")
+endif()
 include(CPack)
