@@ -1,8 +1,3 @@
-// GCC 12 with -march=native on AVX-512 reports false -Wmaybe-uninitialized warnings inside
-// Eigen's double GEMM kernels (avx512fintrin.h). Silence them only for the Eigen headers, which
-// must be first seen here (our own header includes Eigen/Core through Btf.h).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include "lobe/baseline/TensorBaseline.h"
 
 #include <gtest/gtest.h>
@@ -14,11 +9,10 @@
 #include <random>
 #include <vector>
 
+#include "BaselineTestUtil.h"
 #include "lobe/btf/Btf.h"
 #include "lobe/btf/Sampling.h"
 #include "lobe/util/Error.h"
-
-#pragma GCC diagnostic pop
 
 namespace lobe::baseline {
 namespace {
@@ -26,21 +20,6 @@ namespace {
 // Relative half rounding is 2^-11 at worst; rounding factors and core leaves a squared error of
 // order 1e-7 of the signal, i.e. ~1e-5 percent. 1e-4 percent is "exact up to half".
 constexpr double kHalfLevelPercent = 1e-4;
-
-lobe::Sampling makeSampling(int lights, int views) {
-  std::vector<lobe::Direction> l, v;
-  for (int i = 0; i < lights; ++i) l.push_back(lobe::Direction::fromDegrees(5.0 * i, 20.0 * i));
-  for (int i = 0; i < views; ++i) v.push_back(lobe::Direction::fromDegrees(7.0 * i, 35.0 * i));
-  return lobe::Sampling(std::move(l), std::move(v));
-}
-
-Eigen::MatrixXd randomMatrix(int rows, int cols, std::mt19937& rng, double lo, double hi) {
-  std::uniform_real_distribution<double> u(lo, hi);
-  Eigen::MatrixXd m(rows, cols);
-  for (int j = 0; j < cols; ++j)
-    for (int i = 0; i < rows; ++i) m(i, j) = u(rng);
-  return m;
-}
 
 // X(v, l, c, t) = sum G(i, j, cc, r) A(v, i) B(l, j) C(c, cc) D(t, r) with random, non-orthogonal
 // factors: multilinear ranks exactly `ranks` (with probability one).

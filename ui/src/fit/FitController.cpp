@@ -189,6 +189,21 @@ void FitController::postToGui(const std::shared_ptr<Shared>& sh, std::function<v
       Qt::QueuedConnection);
 }
 
+// At most one progress delivery is queued at a time; it carries the latest
+// sample when it runs, so a fast worker never floods the event loop.
+void FitController::postLatestProgress(const std::shared_ptr<Shared>& sh) {
+  if (sh->progressPosted.exchange(true)) return;
+  postToGui(sh, [this, sh] {
+    FitProgress p;
+    {
+      std::lock_guard lock(sh->mutex);
+      sh->progressPosted = false;
+      p = sh->latest;
+    }
+    emit progress(p);
+  });
+}
+
 void FitController::runFit(std::shared_ptr<Shared> sh, FitRequest req, int run) {
   lowerPriority();
   auto post = [this, sh](std::function<void()> f) { postToGui(sh, std::move(f)); };
@@ -263,16 +278,7 @@ void FitController::runFit(std::shared_ptr<Shared> sh, FitRequest req, int run) 
                         e.texelsTotal, e.seconds,
                         e.E,           e.seRatioPercent};
         }
-        if (sh->progressPosted.exchange(true)) return;
-        post([this, sh] {
-          FitProgress p;
-          {
-            std::lock_guard lock(sh->mutex);
-            sh->progressPosted = false;
-            p = sh->latest;
-          }
-          emit progress(p);
-        });
+        postLatestProgress(sh);
       };
       // Pause is a stop that keeps the state (see the header).
       ctl.cancelled = [&] { return sh->cancel || sh->pause; };
@@ -404,16 +410,7 @@ void FitController::runRefine(std::shared_ptr<Shared> sh, QVector<int> texels, Q
                       0.0,
                       f.seRatioPercent};
       }
-      if (sh->progressPosted.exchange(true)) return;
-      post([this, sh] {
-        FitProgress p;
-        {
-          std::lock_guard lock(sh->mutex);
-          sh->progressPosted = false;
-          p = sh->latest;
-        }
-        emit progress(p);
-      });
+      postLatestProgress(sh);
     };
     o.cancelled = [&] { return bool(sh->cancel); };
     if (fitter.refine(local, params, o).cancelled) {

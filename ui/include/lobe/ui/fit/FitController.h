@@ -98,6 +98,7 @@ class FitController : public QObject {
   void launch(bool refining);
   void done();
   void postToGui(const std::shared_ptr<Shared>& shared, std::function<void()> f);
+  void postLatestProgress(const std::shared_ptr<Shared>& shared);
   // The worker threads' bodies; `run` is the run index at their start.
   void runFit(std::shared_ptr<Shared> shared, FitRequest request, int run);
   void runRefine(std::shared_ptr<Shared> shared, QVector<int> texels, QString backend, int run);
