@@ -559,10 +559,12 @@ TEST(GlGradientBackend, MuSystemsMatchDoubleSumsAndCpu) {
 
 // The whole batched fit (initial guess, block alternation with the exact mu solve,
 // joint L-BFGS-B, LM polish) on 16 texels of the default material: the GL backend
-// reaches the CPU backend's error within 2 % relative. The two differ only in float
-// rounding, which the nonconvex fit can amplify into another local minimum on a
-// texel or two; 2 % of the SE ratio allows that, a wrong gradient does not (the
-// solver would stop early, or the mu solve would be off).
+// reaches the CPU backend's error within 5 % relative. The two differ only in float
+// rounding, which the nonconvex fit amplifies into other stopping points: CPU fits
+// of the same data changed at the rounding level (each sample times 1 + u * 1.2e-7,
+// 6 draws) ended at SE 7.89-8.24 % against 7.95 % unchanged, a 3.6 % spread, and the
+// sanitizer build's rounding moved the CPU fit 2.4 % from GL's. 5 % allows that; a
+// wrong gradient does not (the solver would stop early, or the mu solve would be off).
 TEST(GlGradientBackend, BatchedFitReachesTheCpuError) {
   synth::MaterialSpec spec;
   spec.width = spec.height = 4;
@@ -592,7 +594,7 @@ TEST(GlGradientBackend, BatchedFitReachesTheCpuError) {
   RecordProperty("se_ratio_cpu", std::to_string(seCpu));
   RecordProperty("se_ratio_gl", std::to_string(seGl));
   EXPECT_GT(seCpu, 0.0);
-  EXPECT_LE(std::abs(seGl - seCpu), 0.02 * seCpu)
+  EXPECT_LE(std::abs(seGl - seCpu), 0.05 * seCpu)
       << "SE ratio gl " << seGl << " % vs cpu " << seCpu << " %";
 }
 

@@ -55,8 +55,8 @@ struct FitResult {
   FitOutcome outcome;
 };
 
-FitResult fitAll(const Btf& btf, const FitSettings& s) {
-  CpuGradientBackend backend;
+FitResult fitAll(const Btf& btf, const FitSettings& s, Precision precision = Precision::Float) {
+  CpuGradientBackend backend(precision);
   TexelFitter fitter(backend, btf, s);
   FitResult r;
   r.outcome = fitter.fit(allTexels(btf), r.params);
@@ -171,9 +171,8 @@ TEST(ExtremeCases, AllBlackTexelsAndOneSaturatedTexel) {
 }
 
 TEST(ExtremeCases, DynamicRangeFrom1eMinus6To1e6) {
-  // One material at four scales: the fit is scale invariant, so the SE ratio of
-  // each texel must be (nearly) the same, and nothing may underflow at 1e-6 or
-  // overflow at 1e6.
+  // One material at four scales: nothing may underflow at 1e-6 or overflow at 1e6,
+  // and the fit is scale invariant, so each texel's SE ratio must be the same.
   const double scales[] = {1e-6, 1e-2, 1.0, 1e6};
   Btf btf =
       makeBtf(4, Sampling::ubo2003(), [&](int t, const auto& l, const auto& v) -> Eigen::Vector3d {
@@ -183,18 +182,26 @@ TEST(ExtremeCases, DynamicRangeFrom1eMinus6To1e6) {
         return Eigen::Vector3d(scales[t] * shape);
       });
   const FitSettings s = quickSettings(3);
-  const FitResult r = fitAll(btf, s);
-  std::vector<double> se(4);
-  for (int t = 0; t < 4; ++t) se[t] = 100.0 * r.errors[t] / r.norm2[t];
-  const double reference = se[2];
+  auto seRatios = [&](const FitResult& r) {
+    std::vector<double> se(4);
+    for (int t = 0; t < 4; ++t) se[t] = 100.0 * r.errors[t] / r.norm2[t];
+    return se;
+  };
+  // Invariance is judged on the double kernel, which converges to the same fit at
+  // every scale (measured 0.1424..0.1425 %). The float kernel's rounding depends on
+  // the scale's mantissa, and the nonconvex fit amplifies that into another stopping
+  // point (measured 0.142..0.177 % across scales and builds), so the float fits are
+  // held to the accuracy bound and to sanity, not to each other.
+  const std::vector<double> seDouble = seRatios(fitAll(btf, s, Precision::Double));
   for (int t = 0; t < 4; ++t) {
-    EXPECT_LT(se[t], 1.0) << "scale " << scales[t];
-    // The double reference path is invariant to 0.1 % (measured: 0.1424..0.1425 % at
-    // every scale); the float kernel's rounding takes each scale down a slightly
-    // different optimisation path (measured within 7 % of each other).
-    EXPECT_NEAR(se[t], reference, 0.1 * reference)
-        << "scale " << scales[t] << ": SE " << se[t] << " % against " << reference << " % at 1";
+    EXPECT_LT(seDouble[t], 1.0) << "scale " << scales[t] << " (double)";
+    EXPECT_NEAR(seDouble[t], seDouble[2], 0.01 * seDouble[2])
+        << "scale " << scales[t] << ": SE " << seDouble[t] << " % against " << seDouble[2]
+        << " % at 1 (double)";
   }
+  const FitResult r = fitAll(btf, s);
+  const std::vector<double> seFloat = seRatios(r);
+  for (int t = 0; t < 4; ++t) EXPECT_LT(seFloat[t], 1.0) << "scale " << scales[t] << " (float)";
   expectGlMatchesCpu(btf, s.layout(), r.params);
 }
 
