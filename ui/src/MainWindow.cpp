@@ -99,7 +99,11 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), document_(new Stu
   refreshTitle();
 }
 
-MainWindow::~MainWindow() = default;
+// The document is a child: ~QWidget deletes it after this body has run, when this
+// is no longer a MainWindow, so none of its signals may reach this any more.
+MainWindow::~MainWindow() {
+  document_->disconnect(this);
+}
 
 void MainWindow::applyStudioStyle() {
   QApplication::setStyle(QStyleFactory::create("Fusion"));

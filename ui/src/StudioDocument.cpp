@@ -13,7 +13,12 @@ StudioDocument::StudioDocument(QObject* parent) : QObject(parent) {
   connect(&undo_, &QUndoStack::cleanChanged, this, [this](bool clean) { setModified(!clean); });
 }
 
-StudioDocument::~StudioDocument() = default;
+// ~QUndoStack emits cleanChanged while this is being destroyed, and the handler
+// would emit modifiedChanged to observers that may be half-destroyed themselves
+// (the main window, whose child this is).
+StudioDocument::~StudioDocument() {
+  undo_.disconnect(this);
+}
 
 void StudioDocument::requireIdle(const char* what) const {
   if (busy_) throw InputError(std::string(what) + ": a fit is running; cancel it first");

@@ -13,8 +13,10 @@ namespace {
 constexpr double kSeFloor = 1e-6;
 }  // namespace
 
-FitChartView::FitChartView(QWidget* parent) : QChartView(parent) {
-  auto* chart = new QChart;
+// The chart is handed to QChartView's constructor: the one-argument constructor
+// makes a default chart of its own, which setChart() would release, not delete.
+FitChartView::FitChartView(QWidget* parent) : QChartView(new QChart, parent) {
+  QChart* chart = this->chart();
   // Follow the application's palette (lobe-studio's is dark): a white chart in a
   // dark window dazzles.
   if (palette().color(QPalette::Window).lightness() < 128) {
@@ -32,7 +34,6 @@ FitChartView::FitChartView(QWidget* parent) : QChartView(parent) {
   se_->setLabelFormat("%.3g");
   chart->addAxis(time_, Qt::AlignBottom);
   chart->addAxis(se_, Qt::AlignLeft);
-  setChart(chart);
   setRenderHint(QPainter::Antialiasing);
   setMinimumHeight(240);
   fitAxes();

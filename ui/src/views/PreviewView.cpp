@@ -87,6 +87,9 @@ PreviewView::PreviewView(StudioDocument* document, QWidget* parent)
 }
 
 PreviewView::~PreviewView() {
+  // ~QOpenGLWidget destroys the context after this body has run, when this is no
+  // longer a PreviewView: the aboutToBeDestroyed handler must not run then.
+  disconnect(contextConnection_);
   if (context()) {
     makeCurrent();
     releaseGl();
