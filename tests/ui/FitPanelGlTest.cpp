@@ -43,9 +43,9 @@ void FitPanelGlTest::glBackendFitsOnTheWorker() {
            qPrintable(failed.isEmpty() ? "no result" : failed.front().front().toString()));
   probe.stop();
   qInfo(
-      "gl fit: longest event-loop gap %.1f ms (GUI thread CPU in it: %.1f ms), ending %.0f ms "
-      "after the start",
-      probe.maxGapMs(), probe.maxGapCpuMs(), probe.maxGapEndMs());
+      "gl fit: longest event-loop gap %.1f ms without the run-queue wait (%.1f ms wall, GUI "
+      "thread CPU in it: %.1f ms), ending %.0f ms after the start",
+      probe.maxGapMs(), probe.maxGapWallMs(), probe.maxGapCpuMs(), probe.maxGapEndMs());
   QVERIFY2(message.isEmpty(),
            qPrintable(message.isEmpty() ? "" : message.front().front().toString()));
   QVERIFY(doc.hasProject());

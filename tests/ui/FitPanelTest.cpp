@@ -97,9 +97,9 @@ void FitPanelTest::startFitsWithoutStallingAndUndoes() {
   probe.stop();
   sampler.stop();
   qInfo(
-      "fit: %d probe ticks, longest event-loop gap %.1f ms (GUI thread CPU in it: %.1f ms), %zu "
-      "samples",
-      probe.ticks(), probe.maxGapMs(), probe.maxGapCpuMs(), points.size());
+      "fit: %d probe ticks, longest event-loop gap %.1f ms without the run-queue wait (%.1f ms "
+      "wall, GUI thread CPU in it: %.1f ms), %zu samples",
+      probe.ticks(), probe.maxGapMs(), probe.maxGapWallMs(), probe.maxGapCpuMs(), points.size());
   QVERIFY2(probe.maxGapMs() < 100.0, qPrintable(QString("stall of %1 ms").arg(probe.maxGapMs())));
   QVERIFY(failed.isEmpty());
 

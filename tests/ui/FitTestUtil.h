@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <ctime>
+#include <fstream>
 #include <vector>
 
 #include "lobe/model/SrbfReference.h"
@@ -98,9 +99,12 @@ inline double storedSeRatioPercent(const ui::StudioDocument& doc, const Project&
 }
 
 // Measures the longest gap between ticks of a 5 ms timer: how long the event
-// loop was kept from running (a stall). Also how much CPU time the GUI thread
-// itself used in that gap: a long gap with little CPU time is the scheduler
-// (a loaded machine), one with as much CPU time as wall time is our code.
+// loop was kept from running (a stall). The time the GUI thread spent waiting
+// for a CPU in the run queue (schedstat's run_delay) is taken out: on a loaded
+// machine (a sanitizer build beside a CI build on 2 cores) the scheduler alone
+// keeps a ready thread off the CPU for over 100 ms. What remains is the time the
+// thread ran or was blocked, which is our code. Also reported: the wall gap and
+// the CPU time the GUI thread itself used in the longest gap.
 class StallProbe : public QObject {
  public:
   StallProbe() {
@@ -108,14 +112,18 @@ class StallProbe : public QObject {
     timer_.setTimerType(Qt::PreciseTimer);
     QObject::connect(&timer_, &QTimer::timeout, this, [this] {
       const qint64 now = clock_.nsecsElapsed();
-      const double cpu = threadCpuMs();
-      if (double(now - last_) / 1e6 > maxGapMs_) {
-        maxGapMs_ = double(now - last_) / 1e6;
+      const double cpu = threadCpuMs(), queued = runQueueMs();
+      const double wall = double(now - last_) / 1e6;
+      const double gap = std::max(0.0, wall - (queued - lastQueued_));
+      if (gap > maxGapMs_) {
+        maxGapMs_ = gap;
+        maxGapWallMs_ = wall;
         maxGapCpuMs_ = cpu - lastCpu_;
         maxGapEndMs_ = double(now) / 1e6;
       }
       last_ = now;
       lastCpu_ = cpu;
+      lastQueued_ = queued;
       ++ticks_;
     });
   }
@@ -123,12 +131,14 @@ class StallProbe : public QObject {
     clock_.start();
     last_ = 0;
     lastCpu_ = threadCpuMs();
-    maxGapMs_ = maxGapCpuMs_ = 0.0;
+    lastQueued_ = runQueueMs();
+    maxGapMs_ = maxGapWallMs_ = maxGapCpuMs_ = 0.0;
     ticks_ = 0;
     timer_.start();
   }
   void stop() { timer_.stop(); }
-  double maxGapMs() const { return maxGapMs_; }
+  double maxGapMs() const { return maxGapMs_; }  // without the run-queue wait
+  double maxGapWallMs() const { return maxGapWallMs_; }
   double maxGapCpuMs() const { return maxGapCpuMs_; }
   double maxGapEndMs() const { return maxGapEndMs_; }  // when it ended, since start()
   int ticks() const { return ticks_; }
@@ -139,10 +149,20 @@ class StallProbe : public QObject {
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) / 1e6;
   }
+  // The calling thread's total wait in the run queue (the second field of
+  // /proc/thread-self/schedstat, in ns); 0 where the kernel has no schedstat,
+  // which leaves the wall gap.
+  static double runQueueMs() {
+    std::ifstream in("/proc/thread-self/schedstat");
+    unsigned long long running = 0, waiting = 0;
+    if (!(in >> running >> waiting)) return 0.0;
+    return double(waiting) / 1e6;
+  }
   QTimer timer_;
   QElapsedTimer clock_;
   qint64 last_ = 0;
-  double lastCpu_ = 0.0, maxGapMs_ = 0.0, maxGapCpuMs_ = 0.0, maxGapEndMs_ = 0.0;
+  double lastCpu_ = 0.0, lastQueued_ = 0.0, maxGapMs_ = 0.0, maxGapWallMs_ = 0.0,
+         maxGapCpuMs_ = 0.0, maxGapEndMs_ = 0.0;
   int ticks_ = 0;
 };
 

@@ -37,7 +37,8 @@ inline QString fitDefaultProject(const QString& dir) {
   QProcess fit;
   fit.setProcessChannelMode(QProcess::MergedChannels);
   fit.start(LOBE_CLI_PATH, {"fit", "@default", "-o", out});
-  if (!fit.waitForFinished(600000) || fit.exitCode() != 0) {
+  // No limit of its own: the test's ctest timeout (longer in a sanitizer build) is it.
+  if (!fit.waitForFinished(-1) || fit.exitCode() != 0) {
     qWarning("lobe fit failed: %s", fit.readAll().constData());
     return {};
   }
