@@ -8,10 +8,16 @@ file(GLOB LOBE_UI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*Te
 file(GLOB LOBE_UI_TEST_HELPERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.h)
 # A per-test TIMEOUT wins over ctest --timeout, so the sanitizer build (where the
 # real CLI fits inside these tests run tens of times slower) sets its own.
+# The longest event-loop stall the fit tests allow (test::kStallBoundMs). Under the
+# sanitizers, on a loaded machine, the GUI thread was seen blocked (neither running
+# nor waiting for a CPU) for 107 ms, and busy for 101 ms, with its own code slowed
+# by the instrumentation (docs/TESTING.md).
 if(LOBE_SANITIZE)
   set(LOBE_UI_TEST_TIMEOUT 3600)
+  set(LOBE_UI_STALL_BOUND_MS 500)
 else()
   set(LOBE_UI_TEST_TIMEOUT 900)
+  set(LOBE_UI_STALL_BOUND_MS 100)
 endif()
 foreach(source ${LOBE_UI_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
@@ -21,7 +27,8 @@ foreach(source ${LOBE_UI_TEST_SOURCES})
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                                                ${CMAKE_SOURCE_DIR}/tests/common)
   target_compile_definitions(${target} PRIVATE LOBE_CLI_PATH="$<TARGET_FILE:lobe>"
-                                               LOBE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+                                               LOBE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                               LOBE_UI_STALL_BOUND_MS=${LOBE_UI_STALL_BOUND_MS})
   add_dependencies(${target} lobe)
   # MainWindowTest runs the lobe-studio binary (next to lobe) by its command line.
   if(TARGET lobe-studio)

@@ -100,7 +100,8 @@ void FitPanelTest::startFitsWithoutStallingAndUndoes() {
       "fit: %d probe ticks, longest event-loop gap %.1f ms without the run-queue wait (%.1f ms "
       "wall, GUI thread CPU in it: %.1f ms), %zu samples",
       probe.ticks(), probe.maxGapMs(), probe.maxGapWallMs(), probe.maxGapCpuMs(), points.size());
-  QVERIFY2(probe.maxGapMs() < 100.0, qPrintable(QString("stall of %1 ms").arg(probe.maxGapMs())));
+  QVERIFY2(probe.maxGapMs() < test::kStallBoundMs,
+           qPrintable(QString("stall of %1 ms").arg(probe.maxGapMs())));
   QVERIFY(failed.isEmpty());
 
   // The chart gained points over time (never lost any), the bars moved.

@@ -98,6 +98,10 @@ inline double storedSeRatioPercent(const ui::StudioDocument& doc, const Project&
   return 100.0 * num / den;
 }
 
+// The longest stall a fit may cause: 100 ms, 500 ms in the sanitizer build
+// (tests/ui/CMakeLists.txt). Either is far below a fit run on the GUI thread.
+inline constexpr double kStallBoundMs = LOBE_UI_STALL_BOUND_MS;
+
 // Measures the longest gap between ticks of a 5 ms timer: how long the event
 // loop was kept from running (a stall). The time the GUI thread spent waiting
 // for a CPU in the run queue (schedstat's run_delay) is taken out: on a loaded

@@ -97,10 +97,12 @@ FitController::~FitController() {
     shared_->wake.notify_all();
   }
   if (worker_.joinable()) worker_.join();
+  if (finished_.joinable()) finished_.join();
   if (running_ && doc_) doc_->setBusy(false);
 }
 
 void FitController::launch(bool refining) {
+  if (finished_.joinable()) finished_.join();
   shared_ = std::make_shared<Shared>();
   running_ = true;
   paused_ = false;
@@ -110,7 +112,12 @@ void FitController::launch(bool refining) {
 }
 
 void FitController::done() {
-  if (worker_.joinable()) worker_.join();
+  // The worker posts its result as its last act, but then still unwinds (the
+  // fitter, the level pyramid, the texel store): joining it here would hold the
+  // GUI thread for as long as that takes. It is joined when the next run starts,
+  // or in the destructor.
+  if (finished_.joinable()) finished_.join();
+  finished_ = std::move(worker_);
   shared_.reset();
   const bool wasPaused = paused_;
   running_ = paused_ = refining_ = false;
@@ -297,8 +304,9 @@ void FitController::runFit(std::shared_ptr<Shared> sh, FitRequest req, int run) 
         auto project =
             std::make_shared<Project>(assembleProject(fitter, state, info, *backend, inputMax));
         project->report["stopped"] = "converged";
-        // The backend goes first (a GL context takes a while to tear down),
-        // so that the GUI's join in done() does not wait for it.
+        // The backend goes first (a GL context takes a while to tear down), so
+        // that it is gone before the GUI can start the next run, whose
+        // launch() joins this thread.
         backend.reset();
         post([this, project] {
           const double se = project->report.value("se_ratio_percent", 0.0);

@@ -107,6 +107,9 @@ class FitController : public QObject {
   FitRequest request_;
   std::shared_ptr<Shared> shared_;
   std::thread worker_;
+  // A worker that has posted its result and may still be unwinding; joined when
+  // the next run starts, or in the destructor (see done()).
+  std::thread finished_;
   bool running_ = false, paused_ = false, refining_ = false;
   int run_ = 0;
 };
