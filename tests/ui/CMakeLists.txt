@@ -34,7 +34,11 @@ foreach(source ${LOBE_UI_TEST_SOURCES})
   if(TARGET lobe-studio)
     add_dependencies(${target} lobe-studio)
   endif()
+  set(labels ui)
   if(name MATCHES "GlTest$")
+    # Label gl as well: these draw through Mesa, which .ci/sanitize runs without
+    # leak detection (llvmpipe's own leaks; see there).
+    list(APPEND labels gl)
     add_test(NAME ui.${name}
              COMMAND ${LOBE_XVFB_RUN} -a -s "-screen 0 1920x1200x24" $<TARGET_FILE:${target}>)
     # xvfb-run -a picks a free display number racily: one Xvfb test at a time.
@@ -43,5 +47,5 @@ foreach(source ${LOBE_UI_TEST_SOURCES})
     add_test(NAME ui.${name} COMMAND ${target})
     set_tests_properties(ui.${name} PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen)
   endif()
-  set_tests_properties(ui.${name} PROPERTIES LABELS ui TIMEOUT ${LOBE_UI_TEST_TIMEOUT})
+  set_tests_properties(ui.${name} PROPERTIES LABELS "${labels}" TIMEOUT ${LOBE_UI_TEST_TIMEOUT})
 endforeach()
