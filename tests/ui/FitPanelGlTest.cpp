@@ -37,20 +37,15 @@ void FitPanelGlTest::glBackendFitsOnTheWorker() {
   QVERIFY(QTest::qWaitForWindowExposed(&panel));
   QTest::qWait(200);
   test::StallProbe probe;
-  QElapsedTimer clock;
-  double finishedMs = 0.0;
-  connect(panel.controller(), &FitController::finished, this,
-          [&] { finishedMs = double(clock.nsecsElapsed()) / 1e6; });
   probe.start();
-  clock.start();
   QTest::mouseClick(panel.findChild<QPushButton*>("start"), Qt::LeftButton);
   QVERIFY2(finished.wait(300000),
            qPrintable(failed.isEmpty() ? "no result" : failed.front().front().toString()));
   probe.stop();
   qInfo(
       "gl fit: longest event-loop gap %.1f ms without the run-queue wait (%.1f ms wall, GUI "
-      "thread CPU in it: %.1f ms), ending %.0f ms after the start; finished at %.0f ms",
-      probe.maxGapMs(), probe.maxGapWallMs(), probe.maxGapCpuMs(), probe.maxGapEndMs(), finishedMs);
+      "thread CPU in it: %.1f ms), ending %.0f ms after the start",
+      probe.maxGapMs(), probe.maxGapWallMs(), probe.maxGapCpuMs(), probe.maxGapEndMs());
   QVERIFY2(message.isEmpty(),
            qPrintable(message.isEmpty() ? "" : message.front().front().toString()));
   QVERIFY(doc.hasProject());
