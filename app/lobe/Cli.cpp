@@ -61,6 +61,9 @@ const char* kUsage =
     "      [--smooth MU,XI,LAMBDA,LX,ALPHA] [--no-hierarchy] [--passes N] [--finest-passes N]\n"
     "      [--resume] [--backend cpu|gl|auto]\n"
     "      [--from PROJECT (add lobes to an earlier fit)] [--fine-iterations N]\n"
+    "      [--fine-lm-iterations N] [--polish FRACTION] [--polish-iterations N] [--polish-stride "
+    "S]\n"
+    "      [--rescue FRACTION] [--no-align]\n"
     "      [--threads N] [--seed S] [--time-limit SEC] [--target-se PERCENT] [--report FILE]\n"
     "      [--max-lobes J] [--max-variates Np] (with --target-se and no --lobes: J, Np and the\n"
     "      parameterization are chosen by trial fits)\n"
@@ -327,7 +330,7 @@ std::unique_ptr<GradientBackend> makeBackend(const std::string& command, const s
 }
 
 int cmdFit(int argc, char** argv) {
-  Args a(argc, argv, 2, {"--resume", "--no-hierarchy"},
+  Args a(argc, argv, 2, {"--resume", "--no-hierarchy", "--no-align"},
          {"-o",
           "--lobes",
           "--variates",
@@ -353,7 +356,12 @@ int cmdFit(int argc, char** argv) {
           "--from",
           "--finest-passes",
           "--max-lobes",
-          "--max-variates"});
+          "--max-variates",
+          "--rescue",
+          "--polish",
+          "--polish-iterations",
+          "--polish-stride",
+          "--fine-lm-iterations"});
   const std::string input = a.onlyPositional("INPUT");
   if (!a.has("-o")) throw InputError("fit: -o PROJECT is required");
   const std::string output = a.get("-o");
@@ -389,7 +397,14 @@ int cmdFit(int argc, char** argv) {
   h.finestPasses = int(a.integer("--finest-passes", h.finestPasses, 0, 100));
   h.fineEffort.jointIterations =
       int(a.integer("--fine-iterations", h.fineEffort.jointIterations, 0, 100000));
+  h.fineEffort.lmIterations =
+      int(a.integer("--fine-lm-iterations", h.fineEffort.lmIterations, 0, 100000));
   h.bandTexels = std::size_t(a.integer("--band-texels", long(h.bandTexels), 1, 1L << 30));
+  h.rescueFraction = a.number("--rescue", h.rescueFraction);
+  h.alignLobes = !a.has("--no-align");
+  h.polishFraction = a.number("--polish", h.polishFraction);
+  h.polishIterations = int(a.integer("--polish-iterations", h.polishIterations, 1, 1000));
+  h.polishHessianStride = int(a.integer("--polish-stride", h.polishHessianStride, 1, 1024));
   h.validate();
   const int threads = int(a.integer("--threads", 0, 0, 1024));
   const double timeLimit = a.number("--time-limit", 0.0);

@@ -154,5 +154,35 @@ TEST(GaussNewtonSystem, CappedLobesAndSixVariates) {
   expectSystemsMatch(L, x, btf, all);
 }
 
+// hessianStride s: H is s times the sum over every s-th pair (the explicit rows
+// with those pairs' weights times s and the others' zero), E and g stay exact.
+TEST(GaussNewtonSystem, SubsampledHessianIsTheSubsampleTimesTheStride) {
+  const ParameterLayout L{4, 3};
+  const Sampling S = testing::randomSampling(9, 8, 85.0, 4);
+  const Btf btf = testing::randomBtf(1, S, 4);
+  const auto x = testing::randomParameters(L, 14, 0.5, 6.0);
+  std::vector<int> all(L.size());
+  for (int i = 0; i < L.size(); ++i) all[i] = i;
+  for (const int s : {2, 5, 7}) {
+    Sampling sub = S;
+    std::vector<float> w(std::size_t(S.pairCount()));
+    for (int k = 0; k < S.pairCount(); ++k)
+      w[std::size_t(k)] = k % s == 0 ? float(s) * S.weight(k) : 0.0f;
+    sub.setWeights(w);
+    Btf subBtf(1, 1, sub);
+    subBtf.data() = btf.data();
+    Eigen::MatrixXd H, Hfull, Hn;
+    Eigen::VectorXd g, gfull, gn;
+    const double E = gaussNewtonSystem(btf, 0, L, x.data(), all, H, g, s);
+    const double Efull = gaussNewtonSystem(btf, 0, L, x.data(), all, Hfull, gfull);
+    naiveGaussNewton(subBtf, 0, L, x.data(), all, Hn, gn);
+    EXPECT_EQ(E, Efull) << "stride " << s;
+    EXPECT_LE((g - gfull).cwiseAbs().maxCoeff(), 1e-12 * gfull.cwiseAbs().maxCoeff());
+    EXPECT_LE((H - Hn).cwiseAbs().maxCoeff(), 1e-10 * Hn.cwiseAbs().maxCoeff()) << "stride " << s;
+    EXPECT_GT((H - Hfull).cwiseAbs().maxCoeff(), 1e-6 * Hfull.cwiseAbs().maxCoeff())
+        << "a subsample differs from the full sum";
+  }
+}
+
 }  // namespace
 }  // namespace lobe

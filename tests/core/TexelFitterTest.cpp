@@ -11,6 +11,7 @@
 #include "lobe/fit/CpuGradientBackend.h"
 #include "lobe/fit/InitialGuess.h"
 #include "lobe/fit/TexelFitter.h"
+#include "lobe/fit/TexelPrior.h"
 #include "lobe/model/SrbfReference.h"
 
 namespace lobe {
@@ -201,6 +202,78 @@ TEST(TexelFitter, BlackTexelsStayFiniteAndZero) {
   fitter.fit(allTexels(btf), params);
   for (double v : params) ASSERT_TRUE(std::isfinite(v));
   for (int j = 0; j < s.lobes; ++j) EXPECT_EQ(params[s.layout().mu(j, 0)], 0.0);
+}
+
+// A quadratic pull of the bandwidths towards a target, the shape of Eq. (18).
+class PullBandwidths : public TexelPrior {
+ public:
+  PullBandwidths(std::vector<double> target, double beta)
+      : target_(std::move(target)), beta_(beta) {}
+  double evaluate(const ParameterLayout& L, int t, const double* x, double* g,
+                  BlockMask blocks) const override {
+    double E = 0.0;
+    for (int i = L.lambdaOffset(); i < L.alphaOffset(); ++i) {
+      const double d = x[i] - target_[std::size_t(t) * L.size() + i];
+      E += beta_ * d * d;
+      if (g && blocks.has(Block::Lambda)) g[i] += 2.0 * beta_ * d;
+    }
+    return E;
+  }
+  void addMuSystem(const ParameterLayout&, int, double*, double*) const override {}
+
+ private:
+  std::vector<double> target_;
+  double beta_;
+};
+
+// The polish on E_err + E_addl (Effort::lmWithPrior): from a start near the
+// truth with the bandwidths pulled towards other values, it lowers the full
+// objective, ends nearer the pull than the polish on E_err alone, and still
+// reports E_err (recomputed independently) as the texel's error.
+TEST(TexelFitter, PolishWithThePriorMinimisesTheFullObjective) {
+  Recovery r;
+  const ParameterLayout& L = r.L;
+  std::vector<double> start, target;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  for (const auto& truth : r.truths)
+    for (int i = 0; i < L.size(); ++i) {
+      const bool lambda = i >= L.lambdaOffset() && i < L.alphaOffset();
+      start.push_back(truth[i] + (lambda ? noise(rng) : 0.0));
+      target.push_back(truth[i] + (lambda ? 3.0 : 0.0));
+    }
+  const double beta = 1e-3;
+  const PullBandwidths prior(target, beta);
+  CpuGradientBackend backend(Precision::Double);
+  const std::vector<int> texels = allTexels(r.btf);
+  auto fullObjective = [&](const std::vector<double>& x, int t) {
+    return model::objective(L, x.data() + t * L.size(), r.btf.sampling(), r.btf.abrdf(t), nullptr) +
+           prior.evaluate(L, t, x.data() + t * L.size(), nullptr, BlockMask::all());
+  };
+  auto distanceToPull = [&](const std::vector<double>& x) {
+    double d = 0.0;
+    for (std::size_t i = 0; i < x.size(); ++i) d += std::abs(x[i] - target[i]);
+    return d;
+  };
+  std::vector<double> withPrior = start, without = start;
+  TexelFitter fitter(backend, r.btf, r.settings);
+  fitter.setPrior(&prior);
+  fitter.refine(texels, withPrior, {0, 0, 10, 1, true});
+  const std::vector<double> reported = fitter.lastErrors();
+  fitter.refine(texels, without, {0, 0, 10, 1, false});
+  const std::vector<double> recomputed = fitter.errors(texels, withPrior);
+  for (int t : texels) {
+    EXPECT_LT(fullObjective(withPrior, t), fullObjective(start, t)) << "texel " << t;
+    EXPECT_LT(fullObjective(withPrior, t), fullObjective(without, t)) << "texel " << t;
+    // The polish measures with the reference model, errors() with the backend:
+    // they agree to about 1e-6; E_addl here is several times E_err.
+    EXPECT_NEAR(reported[std::size_t(t)], recomputed[std::size_t(t)],
+                1e-5 * recomputed[std::size_t(t)])
+        << "texel " << t << ": the reported error is E_err alone";
+    EXPECT_GT(prior.evaluate(L, t, withPrior.data() + t * L.size(), nullptr, BlockMask::all()),
+              1e-3 * recomputed[std::size_t(t)]);
+  }
+  EXPECT_LT(distanceToPull(withPrior), distanceToPull(without));
 }
 
 }  // namespace

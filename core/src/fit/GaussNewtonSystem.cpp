@@ -19,7 +19,7 @@ namespace lobe {
 // of three of the whole row, about 4x fewer operations for J = 8, Np = 3.
 double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, const double* x,
                          const std::vector<int>& free, Eigen::MatrixXd& Hfree,
-                         Eigen::VectorXd& gfree) {
+                         Eigen::VectorXd& gfree, int hessianStride) {
   using Eigen::MatrixXd;
   using Eigen::Vector3d;
   using Eigen::VectorXd;
@@ -67,7 +67,10 @@ double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, co
     GD.noalias() += Gm.topRows(m).transpose() * D.topRows(m);
     m = 0;
   };
+  const int stride = std::max(1, hessianStride);
   for (int k = 0; k < K; ++k) {
+    // Pairs outside the Hessian's subsample add to E and g only.
+    const bool inH = k % stride == 0;
     const Vector3d& l = S.light(k).w;
     const Vector3d& vv = S.view(k).w;
     const double sw = std::sqrt(double(S.weight(k)));
@@ -114,15 +117,17 @@ double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, co
     }
     // Per-channel alpha rows a_c and the lobe weights of the alpha-local block.
     aRows.noalias() = A.transpose() * mu;  // nAlpha x 3
-    AA.noalias() += aRows * aRows.transpose();
-    W.noalias() = mu * aRows.transpose();  // J x nAlpha: sum_c mu_jc a_c,i
-    for (int j = 0; j < J; ++j)
-      for (int i = 0; i < nAlpha; ++i) {
-        const double w = W(j, i);
-        if (w != 0.0) AD.block(i, j * perLobe, 1, perLobe) += w * d.segment(j * perLobe, perLobe);
-      }
-    for (int j = 0; j < J; ++j)
-      for (int c = 0; c < 3; ++c) AG.col(3 * j + c) += aRows.col(c) * Gm(m, j);
+    if (inH) {
+      AA.noalias() += aRows * aRows.transpose();
+      W.noalias() = mu * aRows.transpose();  // J x nAlpha: sum_c mu_jc a_c,i
+      for (int j = 0; j < J; ++j)
+        for (int i = 0; i < nAlpha; ++i) {
+          const double w = W(j, i);
+          if (w != 0.0) AD.block(i, j * perLobe, 1, perLobe) += w * d.segment(j * perLobe, perLobe);
+        }
+      for (int j = 0; j < J; ++j)
+        for (int c = 0; c < 3; ++c) AG.col(3 * j + c) += aRows.col(c) * Gm(m, j);
+    }
     // Gradient J^T r.
     for (int j = 0; j < J; ++j) {
       for (int c = 0; c < 3; ++c) gMu[3 * j + c] += r[c] * Gm(m, j);
@@ -130,10 +135,13 @@ double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, co
           mu.row(j).dot(r) * d.segment(j * perLobe, perLobe).transpose();
     }
     gAlpha += aRows * r;
-    if (++m == kChunk) flush();
+    if (inH && ++m == kChunk) flush();
   }
   flush();
   SDD.triangularView<Eigen::StrictlyUpper>() = SDD.transpose();
+  // The subsample stands for all K pairs.
+  if (stride > 1)
+    for (MatrixXd* b : {&SDD, &GG, &GD, &AA, &AD, &AG}) *b *= double(stride);
 
   // Assemble in the layout's order, then keep the free rows and columns.
   const int n = L.size();

@@ -12,6 +12,7 @@
 
 #include "lobe/btf/Btf.h"
 #include "lobe/fit/InitialGuess.h"
+#include "lobe/fit/LobeCorrespondence.h"
 #include "lobe/fit/Upsampling.h"
 #include "lobe/project/Container.h"
 #include "lobe/util/Error.h"
@@ -36,7 +37,12 @@ nlohmann::json HierarchySettings::toJson() const {
           {"fine_lm_iterations", fineEffort.lmIterations},
           {"fine_lbfgs_memory", fineLbfgsMemory},
           {"full_effort_texels", fullEffortTexels},
-          {"band_texels", bandTexels}};
+          {"band_texels", bandTexels},
+          {"align_lobes", alignLobes},
+          {"rescue_fraction", rescueFraction},
+          {"polish_fraction", polishFraction},
+          {"polish_iterations", polishIterations},
+          {"polish_hessian_stride", polishHessianStride}};
 }
 
 HierarchySettings HierarchySettings::fromJson(const nlohmann::json& j) {
@@ -55,6 +61,12 @@ HierarchySettings HierarchySettings::fromJson(const nlohmann::json& j) {
     h.fineLbfgsMemory = j.value("fine_lbfgs_memory", h.fineLbfgsMemory);
     h.fullEffortTexels = j.value("full_effort_texels", h.fullEffortTexels);
     h.bandTexels = j.value("band_texels", h.bandTexels);
+    // Projects written before these settings existed were fitted without them.
+    h.alignLobes = j.value("align_lobes", false);
+    h.rescueFraction = j.value("rescue_fraction", 0.0);
+    h.polishFraction = j.value("polish_fraction", 0.0);
+    h.polishIterations = j.value("polish_iterations", h.polishIterations);
+    h.polishHessianStride = j.value("polish_hessian_stride", 1);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(std::string("hierarchy settings: ") + e.what());
   }
@@ -72,6 +84,14 @@ void HierarchySettings::validate() const {
   if (maxPasses < 1 || maxPasses > 100) throw InputError("--passes must be in 1..100");
   if (finestPasses < 0 || finestPasses > 100) throw InputError("--finest-passes must be in 0..100");
   if (bandTexels < 1) throw InputError("the band size must be at least one texel");
+  if (!(rescueFraction >= 0.0 && rescueFraction <= 1.0))
+    throw InputError("--rescue must be a fraction in [0, 1]");
+  if (!(polishFraction >= 0.0 && polishFraction <= 1.0))
+    throw InputError("--polish must be a fraction in [0, 1]");
+  if (polishIterations < 1 || polishIterations > 1000)
+    throw InputError("--polish-iterations must be in 1..1000");
+  if (polishHessianStride < 1 || polishHessianStride > 1024)
+    throw InputError("--polish-stride must be in 1..1024");
 }
 
 // ---- The fitter ----
@@ -82,6 +102,20 @@ namespace {
 int bandRows(const TexelStore& s, std::size_t bandTexels) {
   return int(
       std::clamp<std::size_t>(bandTexels / std::size_t(s.width()), 1, std::size_t(s.height())));
+}
+
+// The ceil(fraction x size) texels with the largest errors (indexed by texel),
+// in increasing index order; ties by index, so the choice never depends on threads.
+std::vector<int> largestErrors(const std::vector<int>& texels, const std::vector<double>& errors,
+                               double fraction) {
+  std::vector<int> order = texels;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return errors[std::size_t(a)] > errors[std::size_t(b)]; });
+  const std::size_t m =
+      std::min(order.size(), std::size_t(std::ceil(fraction * double(order.size()))));
+  std::vector<int> chosen(order.begin(), order.begin() + std::ptrdiff_t(m));
+  std::sort(chosen.begin(), chosen.end());
+  return chosen;
 }
 
 double sum(const std::vector<double>& v) {
@@ -605,12 +639,53 @@ bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
         return false;
       }
       s.abnormal += out.abnormal;
+      std::vector<double> classErrors(std::size_t(band.texelCount()), 0.0);
+      for (int t : texels) classErrors[std::size_t(t)] = fitter.lastErrors()[std::size_t(t)];
+      // Progress during the rescue and the polish: the level as committed so far.
+      const auto report = [&](const std::string& stage) {
+        if (!c.progress) return;
+        HierarchyEvent e;
+        e.stage = prefix + stage;
+        e.level = i;
+        e.levelCount = levelCount();
+        e.pass = s.pass + 1;
+        e.texelsDone = b * rows * W + (colour + 1) * band.texelCount() / colours;
+        e.texelsTotal = W * H;
+        e.seconds = now();
+        e.E = sum(errors);
+        e.seRatioPercent = levelN2 > 0 ? 100.0 * e.E / levelN2 : 0.0;
+        c.progress(e);
+      };
+      if (!full && s.pass == 0 && h_.rescueFraction > 0.0) {
+        if (!rescue(fitter, texels, local, classErrors, report, c)) {
+          restoreBand();
+          return false;
+        }
+        if (h_.smoothness.any()) fitter.setPrior(&prior);
+      }
+      if (!full && h_.polishFraction > 0.0 && h_.fineEffort.lmIterations == 0) {
+        // Targeted Levenberg-Marquardt end game on the texels with the largest E_err.
+        const std::vector<int> chosen = largestErrors(texels, classErrors, h_.polishFraction);
+        FitObserver polishObserver;
+        polishObserver.progress = [&](const FitStatus& f) { report("polish: " + f.stage); };
+        polishObserver.cancelled = o.cancelled;
+        const FitOutcome po =
+            fitter.refine(chosen, local, {0, 0, h_.polishIterations, h_.polishHessianStride, true},
+                          polishObserver);
+        if (po.cancelled) {
+          restoreBand();
+          return false;
+        }
+        for (int t : chosen)
+          classErrors[std::size_t(t)] =
+              std::min(classErrors[std::size_t(t)], fitter.lastErrors()[std::size_t(t)]);
+      }
       for (int t : texels) {
         const std::size_t g = first + std::size_t(t);
         std::copy(local.begin() + std::ptrdiff_t(std::size_t(t) * n),
                   local.begin() + std::ptrdiff_t(std::size_t(t + 1) * n),
                   params.begin() + std::ptrdiff_t(g * n));
-        errors[g] = fitter.lastErrors()[std::size_t(t)];
+        errors[g] = classErrors[std::size_t(t)];
         s.valid[g] = 1;
       }
     }
@@ -623,6 +698,36 @@ bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
   }
   s.band = 0;
   ++s.pass;
+  return true;
+}
+
+// Targeted effort (HierarchySettings::rescueFraction): the class's texels with
+// the largest E_err are fitted again from their own initial guess (section 6.1)
+// with the full per-texel effort, without the prior; each keeps the better fit.
+bool HierarchicalFitter::rescue(TexelFitter& fitter, const std::vector<int>& texels,
+                                std::vector<double>& local, std::vector<double>& errors,
+                                const std::function<void(const std::string&)>& progress,
+                                const Control& c) {
+  const ParameterLayout L = fit_.layout();
+  const int n = L.size();
+  const std::vector<int> chosen = largestErrors(texels, errors, h_.rescueFraction);
+  if (chosen.empty()) return true;
+  fitter.setPrior(nullptr);
+  FitObserver o;
+  o.progress = [&](const FitStatus& f) { progress("rescue: " + f.stage); };
+  o.cancelled = [&] { return c.cancelled && c.cancelled(); };
+  std::vector<double> trial;
+  if (fitter.fit(chosen, trial, o).cancelled) return false;
+  const std::vector<double> e = fitter.errors(chosen, trial);
+  for (std::size_t q = 0; q < chosen.size(); ++q) {
+    const std::size_t t = std::size_t(chosen[q]);
+    if (!(e[q] < errors[t])) continue;
+    errors[t] = e[q];
+    // Its own guess has its own lobe order: put it into the one it replaces.
+    if (h_.alignLobes) alignLobes(L, local.data() + t * n, trial.data() + t * n);
+    std::copy(trial.begin() + std::ptrdiff_t(t * n), trial.begin() + std::ptrdiff_t((t + 1) * n),
+              local.begin() + std::ptrdiff_t(t * n));
+  }
   return true;
 }
 

@@ -497,8 +497,10 @@ FitOutcome TexelFitter::fit(const std::vector<int>& texels, std::vector<double>&
 
 void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& params,
                          std::vector<double>& errors, const FitObserver& observer,
-                         Clock::time_point start, int iterations) {
+                         Clock::time_point start, int iterations, int hessianStride,
+                         bool withPrior) {
   const ParameterLayout& L = layout_;
+  const TexelPrior* prior = withPrior ? prior_ : nullptr;
   const bool optimizedAlpha = settings_.parameterization == Parameterization::Optimized;
   std::vector<int> free;
   for (int i = 0; i < (optimizedAlpha ? L.size() : L.alphaOffset()); ++i) free.push_back(i);
@@ -522,7 +524,10 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
         Eigen::VectorXd g;
         std::vector<double> trial(x, x + L.size());
         double damping = 1e-3;
-        double E = gaussNewtonSystem(btf_, t, L, x, free, H, g);
+        // E = E_err + E_addl when a prior is set (Eq. 9): the polish then stays in
+        // the basin the smoothness keeps, instead of leaving it for E_err alone.
+        double Eerr = gaussNewtonSystem(btf_, t, L, x, free, H, g, hessianStride);
+        double E = Eerr + addPriorSystem(prior, L, t, x, free, H, g);
         for (int it = 0; it < iterations; ++it) {
           // Levenberg-Marquardt with Marquardt's diagonal scaling; the floor of 1e-12 of
           // the largest diagonal keeps gauge directions (the radial part of each centre,
@@ -567,14 +572,15 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
             }
             for (int q = 0; q < n; ++q)
               trial[free[q]] = std::clamp(x[free[q]] + step[q], lo[q], hi[q]);
-            const double Et =
-                model::objective(L, trial.data(), btf_.sampling(), btf_.abrdf(t), nullptr);
+            double Et = model::objective(L, trial.data(), btf_.sampling(), btf_.abrdf(t), nullptr);
+            if (prior) Et += prior->evaluate(L, t, trial.data(), nullptr, BlockMask::all());
             if (Et < E) {
               accepted = true;
               std::copy(trial.begin(), trial.end(), x);
               damping = std::max(damping / 3.0, 1e-9);
               const bool stalled = E - Et <= 1e-12 * E;
-              E = gaussNewtonSystem(btf_, t, L, x, free, H, g);
+              Eerr = gaussNewtonSystem(btf_, t, L, x, free, H, g, hessianStride);
+              E = Eerr + addPriorSystem(prior, L, t, x, free, H, g);
               if (stalled) it = iterations;
             } else {
               damping *= 4.0;
@@ -589,11 +595,43 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
             if (norm > 1e-12)
               for (int a = 0; a < 3; ++a) xi[a] /= norm;
           }
-        progress.setError(t, E);
-        errors[t] = E;
+        progress.setError(t, Eerr);
+        errors[t] = Eerr;
       },
       1);
   progress.report("polish", int(texels.size()), int(texels.size()), true);
+}
+
+double TexelFitter::addPriorSystem(const TexelPrior* prior, const ParameterLayout& L, int t,
+                                   const double* x, const std::vector<int>& free,
+                                   Eigen::MatrixXd& H, Eigen::VectorXd& g) const {
+  if (!prior) return 0.0;
+  // H and g of gaussNewtonSystem are J^T J and J^T r, half the Hessian and the
+  // gradient of E_err; the prior's enter at the same half. Its Hessian is taken
+  // on the diagonal only, by central differences of its analytic gradient, and
+  // floored at 0: the quadratic terms (Eq. 16, 18, 20) are diagonal and exact
+  // there, and the damping of the polish absorbs what the centre terms
+  // (Eq. 17, 19) leave out.
+  const int n = int(free.size());
+  std::vector<double> grad(L.size(), 0.0), plus(L.size()), minus(L.size());
+  const double E = prior->evaluate(L, t, x, grad.data(), BlockMask::all());
+  std::vector<double> xp(x, x + L.size());
+  for (int q = 0; q < n; ++q) {
+    const int i = free[q];
+    g[q] += 0.5 * grad[i];
+    // A step of 1e-5 relative: the gradient is smooth, and its difference stays
+    // far above rounding (about 1e-11 of its size).
+    const double h = 1e-5 * std::max(1.0, std::abs(x[i]));
+    std::fill(plus.begin(), plus.end(), 0.0);
+    std::fill(minus.begin(), minus.end(), 0.0);
+    xp[i] = x[i] + h;
+    prior->evaluate(L, t, xp.data(), plus.data(), BlockMask::all());
+    xp[i] = x[i] - h;
+    prior->evaluate(L, t, xp.data(), minus.data(), BlockMask::all());
+    xp[i] = x[i];
+    H(q, q) += 0.5 * std::max(0.0, (plus[i] - minus[i]) / (2.0 * h));
+  }
+  return E;
 }
 
 void TexelFitter::replaceLobes(const std::vector<int>& texels, std::vector<double>& params,
@@ -660,7 +698,8 @@ FitOutcome TexelFitter::refine(const std::vector<int>& texels, std::vector<doubl
     E = run.errors();
   }
   if (effort.lmIterations > 0 && !o.cancelled)
-    polish(texels, params, E, observer, start, effort.lmIterations);
+    polish(texels, params, E, observer, start, effort.lmIterations, effort.lmHessianStride,
+           effort.lmWithPrior);
   o.seconds = run.seconds();
   lastErrors_ = std::move(E);
   return o;

@@ -16,7 +16,10 @@ class Btf;
 
 // free: indices into the layout of the parameters to differentiate (sorted).
 // Returns E_err at x; H is free.size()^2, g is free.size().
+// hessianStride s > 1: H from every s-th pair only, times s (a subsampled
+// Gauss-Newton matrix, s times cheaper to form); E and g stay exact over all pairs.
 double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& layout, const double* x,
-                         const std::vector<int>& free, Eigen::MatrixXd& H, Eigen::VectorXd& g);
+                         const std::vector<int>& free, Eigen::MatrixXd& H, Eigen::VectorXd& g,
+                         int hessianStride = 1);
 
 }  // namespace lobe

@@ -54,6 +54,23 @@ struct HierarchySettings {
   // Before each solve, try the neighbours' (and in pass 1 the parents')
   // parameters as starts (TexelFitter::chooseStart).
   bool candidates = true;
+  // Targeted effort (measured in docs/BENCHMARKS.md). In every pass of a level
+  // of more than fullEffortTexels texels, after the solve, the polishFraction
+  // of each colour class with the largest E_err get polishIterations of the
+  // Levenberg-Marquardt polish on E_err + E_addl (the prior included: on E_err
+  // alone the polish leaves the smooth basin and filtered rendering breaks),
+  // with its Gauss-Newton matrix from every polishHessianStride-th pair.
+  double polishFraction = 0.0;
+  int polishIterations = 5;
+  int polishHessianStride = 1;
+  // In the first pass of such a level, the rescueFraction with the largest
+  // E_err are also fitted from their own initial guess (section 6.1) with the
+  // full per-texel effort, and keep the better fit, in the lobe order of the
+  // one it replaces (alignLobes, fit/LobeCorrespondence.h). The upsampled
+  // start can sit in a poorer basin than the texel's own guess; but a texel
+  // in another basin breaks filter-then-reconstruct across it, so 0 by default.
+  double rescueFraction = 0.0;
+  bool alignLobes = true;
   std::size_t bandTexels = 8192;  // texels whose data is in memory at once
 
   nlohmann::json toJson() const;
@@ -134,6 +151,11 @@ class HierarchicalFitter {
   // The seed's parameters of s.level with lobes appended up to the fit's J.
   std::vector<double> grownSeed(const HierarchyState& s);
   bool pass(HierarchyState& s, const Control& c);
+  // Refits the worst rescueFraction of `texels` from their own initial guess;
+  // errors (per band texel) and local are updated where that is better.
+  bool rescue(TexelFitter& fitter, const std::vector<int>& texels, std::vector<double>& local,
+              std::vector<double>& errors, const std::function<void(const std::string&)>& progress,
+              const Control& c);
   bool stopRequested(const Control& c);
   // sum_k w_k ||rho_t(k)||^2 over the level (the SE ratio's denominator).
   double levelNorm2(int level);

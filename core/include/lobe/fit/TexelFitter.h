@@ -70,6 +70,11 @@ class TexelFitter {
   // optimum and need far less than a fit from the initial guess.
   struct Effort {
     int rounds = 0, jointIterations = 40, lmIterations = 0;
+    // The polish's Gauss-Newton matrix from every s-th pair (gaussNewtonSystem).
+    int lmHessianStride = 1;
+    // The polish minimises E_err + E_addl (Eq. 9) when a prior is set, instead
+    // of E_err alone.
+    bool lmWithPrior = false;
   };
   FitOutcome refine(const std::vector<int>& texels, std::vector<double>& params, Effort effort,
                     const FitObserver& observer = {});
@@ -114,7 +119,14 @@ class TexelFitter {
   // Gauss-Newton system is assembled on the CPU from the texel's data).
   void polish(const std::vector<int>& texels, std::vector<double>& params,
               std::vector<double>& errors, const FitObserver& observer,
-              std::chrono::steady_clock::time_point start, int iterations);
+              std::chrono::steady_clock::time_point start, int iterations, int hessianStride = 1,
+              bool withPrior = false);
+
+  // With a prior set: adds its half gradient into g and its half Hessian's
+  // diagonal into H (the Gauss-Newton system's convention); returns E_addl at x.
+  double addPriorSystem(const TexelPrior* prior, const ParameterLayout& L, int texel,
+                        const double* x, const std::vector<int>& free, Eigen::MatrixXd& H,
+                        Eigen::VectorXd& g) const;
 
   // argmin over |mu| <= b_max of sum_c mu_c^T A mu_c - 2 B_c . mu_c (the mu block).
   Eigen::MatrixXd boundedLeastSquares(const Eigen::Ref<const Eigen::MatrixXd>& A,
