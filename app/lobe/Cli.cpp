@@ -63,7 +63,7 @@ const char* kUsage =
     "      [--from PROJECT (add lobes to an earlier fit)] [--fine-iterations N]\n"
     "      [--fine-lm-iterations N] [--polish FRACTION] [--polish-iterations N] [--polish-stride "
     "S]\n"
-    "      [--rescue FRACTION] [--no-align]\n"
+    "      [--rescue FRACTION] [--no-align] [--lambda-max L (bandwidth bound, 32)]\n"
     "      [--threads N] [--seed S] [--time-limit SEC] [--target-se PERCENT] [--report FILE]\n"
     "      [--max-lobes J] [--max-variates Np] (with --target-se and no --lobes: J, Np and the\n"
     "      parameterization are chosen by trial fits)\n"
@@ -361,6 +361,7 @@ int cmdFit(int argc, char** argv) {
           "--polish",
           "--polish-iterations",
           "--polish-stride",
+          "--lambda-max",
           "--fine-lm-iterations"});
   const std::string input = a.onlyPositional("INPUT");
   if (!a.has("-o")) throw InputError("fit: -o PROJECT is required");
@@ -386,6 +387,7 @@ int cmdFit(int argc, char** argv) {
   s.jointIterations = int(a.integer("--joint-iterations", s.jointIterations, 0, 100000));
   s.lmIterations = int(a.integer("--lm-iterations", s.lmIterations, 0, 100000));
   s.replacementPasses = int(a.integer("--replace-passes", s.replacementPasses, 0, 100));
+  s.lambdaMax = a.number("--lambda-max", s.lambdaMax);
   const std::string init = a.get("--init", "greedy");
   if (init != "greedy" && init != "paper") throw InputError("fit: --init must be greedy or paper");
   s.initialGuess = init == "paper" ? InitialGuessMethod::Paper : InitialGuessMethod::Greedy;

@@ -109,4 +109,21 @@ TEST_F(CliBaseline, UnknownBaselineIsBadUsage) {
   }
 }
 
+// The targeted-effort and bandwidth settings are checked where they enter.
+TEST_F(CliBaseline, BadEffortSettingsExitTwoWithOneLineNamingTheSetting) {
+  const std::pair<std::string, std::string> cases[] = {
+      {"--polish 1.5", "--polish must be a fraction in [0, 1]"},
+      {"--rescue 2", "--rescue must be a fraction in [0, 1]"},
+      {"--lambda-max 5000", "--lambda-max must be at most 4096"},
+      {"--polish-stride 0", "--polish-stride"},
+      {"--polish-iterations 0", "--polish-iterations"}};
+  for (const auto& [flags, message] : cases) {
+    const CliResult r = lobe("fit @default:4 -o " + path("bad.lobe") + " " + flags);
+    EXPECT_EQ(r.code, 2) << flags;
+    EXPECT_NE(r.err.find(message), std::string::npos) << flags << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(path("bad.lobe"))) << flags;
+  }
+}
+
 }  // namespace

@@ -14,6 +14,10 @@ void FitSettings::validate() const {
         "--param fixed uses the halfway, light and view directions: --variates must be 1..3, got " +
         std::to_string(variates));
   if (!(lambdaMin < lambdaMax)) fail("bandwidth bounds must satisfy min < max");
+  // Positive bandwidths only sharpen a lobe (the exponent lambda (d - 1) stays
+  // <= 0), so a large upper bound cannot overflow; 4096 is far beyond any
+  // highlight a 81 x 81 or 151 x 151 sampling resolves.
+  if (!(lambdaMax <= 4096.0)) fail("--lambda-max must be at most 4096");
   if (maxRounds < 0 || blockIterations < 1)
     fail("rounds must be >= 0 and block iterations positive");
 }
