@@ -428,4 +428,37 @@ TEST(ErrorTimePlotLevels, OnlyTheFinestLevelsSamplesAreDrawn) {
   EXPECT_DOUBLE_EQ(run.curve[1].seRatioPercent, 8.5);
 }
 
+// The coarser levels' last samples are their end points, labelled by size where the
+// report's `levels` gives it, and the SVG draws one marker per end point.
+TEST(ErrorTimePlotLevels, CoarseLevelsEndPointsAreKeptAndDrawn) {
+  nlohmann::json report = {{"se_ratio_percent", 8.0}, {"fit_seconds", 12.0}};
+  report["levels"] = nlohmann::json::array(
+      {{{"level", 0}, {"width", 1}, {"height", 1}}, {{"level", 1}, {"width", 2}, {"height", 2}}});
+  report["trace"] = nlohmann::json::array({{{"t", 0.0}, {"se_ratio_percent", 50.0}, {"level", 0}},
+                                           {{"t", 0.5}, {"se_ratio_percent", 0.4}, {"level", 0}},
+                                           {{"t", 1.0}, {"se_ratio_percent", 140.0}, {"level", 1}},
+                                           {{"t", 3.0}, {"se_ratio_percent", 0.3}, {"level", 1}},
+                                           {{"t", 4.0}, {"se_ratio_percent", 90.0}, {"level", 2}},
+                                           {{"t", 5.0}, {"se_ratio_percent", 20.0}, {"level", 2}},
+                                           {{"t", 11.0}, {"se_ratio_percent", 8.5}, {"level", 2}}});
+  report["levels"].push_back({{"level", 2}, {"width", 4}, {"height", 4}});
+  const lobe::metrics::PlotRun run =
+      lobe::metrics::ErrorTimePlot::runFromReport(report, "levels.json");
+  ASSERT_EQ(run.levelEnds.size(), 2u);
+  EXPECT_DOUBLE_EQ(run.levelEnds[0].t, 0.5);
+  EXPECT_DOUBLE_EQ(run.levelEnds[0].seRatioPercent, 0.4);
+  EXPECT_EQ(run.levelEnds[0].label, "1x1");
+  EXPECT_DOUBLE_EQ(run.levelEnds[1].t, 3.0);
+  EXPECT_EQ(run.levelEnds[1].label, "2x2");
+  const lobe::metrics::ErrorTimePlot plot({run}, "");
+  EXPECT_LE(plot.errorAxis().lo, 0.3) << "the error axis reaches the lowest end point";
+  const std::string svg = plot.svg(640, 400);
+  std::size_t count = 0;
+  for (std::size_t at = svg.find("class=\"level-end\""); at != std::string::npos;
+       at = svg.find("class=\"level-end\"", at + 1))
+    ++count;
+  EXPECT_EQ(count, 2u);
+  EXPECT_NE(svg.find(">2x2</text>"), std::string::npos);
+}
+
 }  // namespace

@@ -182,6 +182,20 @@ double ErrorTimePlot::Frame::y(double se) const {
   return bottom - std::clamp(error.fraction(se), 0.0, 1.0) * (bottom - top);
 }
 
+namespace {
+
+// "WxH" of level `level` from the report's `levels` (written by `lobe fit`), else "level N".
+std::string levelLabel(const json& report, int level) {
+  if (report.contains("levels") && report["levels"].is_array())
+    for (const json& l : report["levels"])
+      if (l.is_object() && l.value("level", -1) == level && l.contains("width") &&
+          l.contains("height") && l["width"].is_number_integer() && l["height"].is_number_integer())
+        return std::to_string(l["width"].get<int>()) + "x" + std::to_string(l["height"].get<int>());
+  return "level " + std::to_string(level);
+}
+
+}  // namespace
+
 PlotRun ErrorTimePlot::runFromReport(const json& report, const std::string& file) {
   if (!report.is_object()) throw lobe::InputError(file + ": a report must be a JSON object");
   PlotRun run;
@@ -202,8 +216,22 @@ PlotRun ErrorTimePlot::runFromReport(const json& report, const std::string& file
       const std::string where = "trace[" + std::to_string(i) + "]";
       const json& sample = trace[i];
       if (finest >= 0 && sample.is_object() && sample.contains("level") &&
-          sample["level"].is_number_integer() && sample["level"].get<int>() != finest)
+          sample["level"].is_number_integer() && sample["level"].get<int>() != finest) {
+        // A coarser level's last sample is its end point.
+        const int level = sample["level"].get<int>();
+        const bool last = i + 1 == trace.size() || !trace[i + 1].is_object() ||
+                          trace[i + 1].value("level", level) != level;
+        if (last && sample.contains("t") && sample.contains("se_ratio_percent")) {
+          PlotLevelEnd e;
+          e.t = numberAt(sample, "t", file, where + ".t");
+          e.seRatioPercent =
+              numberAt(sample, "se_ratio_percent", file, where + ".se_ratio_percent");
+          requireTime(e.t, file, where + ".t");
+          e.label = levelLabel(report, level);
+          if (e.seRatioPercent > 0.0) run.levelEnds.push_back(e);
+        }
         continue;
+      }
       if (!sample.is_object() || !sample.contains("t") || !sample.contains("se_ratio_percent"))
         throw lobe::InputError(file + ": '" + where + "' needs 't' and 'se_ratio_percent'");
       PlotPoint p;
@@ -295,6 +323,11 @@ ErrorTimePlot::ErrorTimePlot(std::vector<PlotRun> runs, std::string title)
       duration = std::max(duration, p.t);
       eMin = std::min(eMin, p.seRatioPercent);
       eMax = std::max(eMax, p.seRatioPercent);
+    }
+    for (const PlotLevelEnd& e : run.levelEnds) {
+      if (e.t > 0.0) tMinPositive = std::min(tMinPositive, e.t);
+      eMin = std::min(eMin, e.seRatioPercent);
+      eMax = std::max(eMax, e.seRatioPercent);
     }
     if (run.isPoint) continue;
     ++curves;
@@ -440,6 +473,12 @@ std::string ErrorTimePlot::svg(int width, int height) const {
     for (std::size_t k = 0; k < run.curve.size(); ++k)
       o << (k ? " " : "") << f.x(run.curve[k].t) << "," << f.y(run.curve[k].seRatioPercent);
     o << "\"/>\n";
+    for (const PlotLevelEnd& e : run.levelEnds)
+      o << "<g class=\"level-end\"><circle cx=\"" << f.x(e.t) << "\" cy=\"" << f.y(e.seRatioPercent)
+        << "\" r=\"" << 0.3 * fs << "\" fill=\"#ffffff\" stroke=\"" << colourHex(i)
+        << "\" stroke-width=\"1.5\"/><text x=\"" << f.x(e.t) + 0.4 * fs << "\" y=\""
+        << f.y(e.seRatioPercent) - 0.4 * fs << "\" font-size=\"" << 0.75 * fs << "\">" << e.label
+        << "</text></g>\n";
   }
   o << "</g>\n";
 
@@ -587,6 +626,13 @@ void ErrorTimePlot::writePng(const std::string& path, int width, int height) con
     if (run.curve.size() == 1) {  // a one-sample trace is still visible
       const double x = f.x(run.curve[0].t), y = f.y(run.curve[0].seRatioPercent);
       canvas.box(x - 1, y - 1, x + 1, y + 1, colour(i), true);
+    }
+    const double r = 0.3 * fs;
+    for (const PlotLevelEnd& e : run.levelEnds) {
+      const double x = f.x(e.t), y = f.y(e.seRatioPercent);
+      canvas.box(x - r, y - r, x + r, y + r, {1.0f, 1.0f, 1.0f}, true);
+      canvas.box(x - r, y - r, x + r, y + r, colour(i), false);
+      canvas.text(x + 0.4 * fs, y - 0.4 * fs, e.label, 0.75 * fs, AlignX::Left, AlignY::Baseline);
     }
   }
   for (std::size_t i = 0; i < runs_.size(); ++i) {

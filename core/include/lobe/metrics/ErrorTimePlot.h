@@ -18,12 +18,21 @@ struct PlotPoint {
   double seRatioPercent = 0;  // > 0: the error axis is logarithmic
 };
 
+// Where a level of a hierarchical fit ended: its last trace sample, labelled by its size.
+struct PlotLevelEnd {
+  double t = 0, seRatioPercent = 0;
+  std::string label;  // "16x16" from the report's `levels`, else "level N"
+};
+
 // One report: a fit's trace, or a single point.
 struct PlotRun {
   std::string file;  // the report it came from, for messages
   std::string label;
   bool isPoint = false;          // a marker rather than a curve
   std::vector<PlotPoint> curve;  // the trace, in order; the point itself when isPoint
+  // The coarser levels' end points (the curve is the finest level's), in trace order, so
+  // that a plot shows where the time of a hierarchical fit went.
+  std::vector<PlotLevelEnd> levelEnds;
   // Final figures for the legend: the report's top-level keys where present, else the last
   // trace sample.
   double seRatioPercent = 0;
