@@ -27,7 +27,7 @@ if(LOBE_BUILD_GUI)
   find_package(Qt6 6.4 REQUIRED COMPONENTS Widgets OpenGLWidgets Charts Svg Test)
 endif()
 
-# Compiler warnings for every project target (STYLE.md: -Wall -Wextra clean).
+# Compiler warnings for every project target (-Wall -Wextra clean).
 add_library(lobe_warnings INTERFACE)
 add_library(lobe::warnings ALIAS lobe_warnings)
 target_compile_options(lobe_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local)

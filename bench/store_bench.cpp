@@ -37,7 +37,7 @@ double peakRssGiB() {
   return double(u.ru_maxrss) / (1024.0 * 1024.0);
 }
 
-// FORMATS.md item 10: the UBO2014 "Dome 1" rings, 151 directions.
+// docs/FORMATS.md item 10: the UBO2014 "Dome 1" rings, 151 directions.
 std::vector<lobe::Direction> dome1() {
   const double theta[] = {0, 11, 23.5, 30, 37.5, 45, 52.5, 60, 67.5, 75};
   const int count[] = {1, 6, 12, 12, 12, 18, 18, 24, 24, 24};

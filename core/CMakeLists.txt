@@ -1,5 +1,5 @@
 # lobe::core: the BTF data model, the SRBF model, the fitting engine, metrics and I/O.
-# No Qt and no GL here (DESIGN.md). Sources are picked up per layer folder.
+# No Qt and no GL here (README.md, "Layout"). Sources are picked up per layer folder.
 file(GLOB_RECURSE LOBE_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(lobe_core STATIC ${LOBE_CORE_SOURCES})
 add_library(lobe::core ALIAS lobe_core)

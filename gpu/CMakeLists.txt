@@ -1,5 +1,5 @@
 # lobe::gpu: the OpenGL 4.3 core context (headless EGL or the GUI's), the shader
-# library, the compute gradient backend and the renderer (DESIGN.md). GL entry
+# library, the compute gradient backend and the renderer (README.md, "Layout"). GL entry
 # points come through libepoxy.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)

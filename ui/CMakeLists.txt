@@ -1,4 +1,4 @@
-# lobe::ui: the Qt6 Widgets of lobe-studio (DESIGN.md): dock panels, views, the
+# lobe::ui: the Qt6 Widgets of lobe-studio (README.md, "Layout"): dock panels, views, the
 # document they observe and the undo commands that edit it. It drives core and
 # gpu through signals and a worker thread and never blocks the event loop.
 set(CMAKE_AUTOMOC ON)

@@ -1,4 +1,4 @@
-// lobe-studio: the Qt6 desktop application (ui/). A thin main (DESIGN.md):
+// lobe-studio: the Qt6 desktop application (ui/). A thin main (README.md, "Layout"):
 //
 //   lobe-studio [PATH]
 //

@@ -1,4 +1,4 @@
-// The `lobe` subcommands of docs CLI.md. Every expected failure arrives here as
+// The `lobe` subcommands of docs/CLI.md. Every expected failure arrives here as
 // InputError (exit 2) or WorkError (exit 1) and leaves as one line on stderr.
 
 #include "Cli.h"
@@ -306,7 +306,7 @@ json selectionReport(const ModelChoice& choice, double targetSe) {
           {"trials", trials}};
 }
 
-// The gradient backend of --backend cpu|gl|auto (CLI.md; cpu by default). gl needs an
+// The gradient backend of --backend cpu|gl|auto (docs/CLI.md; cpu by default). gl needs an
 // OpenGL 4.3 core context, made headless on this thread (which then owns it): without
 // one, gl is a usage error (exit 2) that says what is missing, and auto falls back to
 // cpu with a warning. `renderer` receives GL_RENDERER when the GL backend is used.

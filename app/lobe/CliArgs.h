@@ -1,5 +1,5 @@
 #pragma once
-// The command-line grammar the `lobe` subcommands share (docs CLI.md): positional
+// The command-line grammar the `lobe` subcommands share (docs/CLI.md): positional
 // arguments, `--flag`, `--option value` and "THETA,PHI" directions. Bad usage throws
 // InputError naming the option, after the command's prefix ("render: option --view
 // needs a value"; the original commands print none).

@@ -1,4 +1,4 @@
-// lobe: the command-line counterpart of Lobe Studio (docs CLI.md).
+// lobe: the command-line counterpart of Lobe Studio (docs/CLI.md).
 #include "Cli.h"
 
 int main(int argc, char** argv) {

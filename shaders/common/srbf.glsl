@@ -1,4 +1,4 @@
-// The one GLSL evaluation of the SRBF model (MODEL.md), included by the gradient
+// The one GLSL evaluation of the SRBF model (docs/MODEL.md), included by the gradient
 // compute shader (fit/gradient.comp) and the reconstruction fragment shaders
 // (render/*.frag). The C++ twins are model/SrbfReference.cpp (double, scalar) and
 // fit/CpuGradientBackend.cpp (float, SIMD); tests/gpu checks all three agree.

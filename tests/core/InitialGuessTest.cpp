@@ -37,7 +37,7 @@ std::vector<double> guessAll(const Btf& btf, const FitSettings& s, double bMax) 
   return x;
 }
 
-// SE ratio in percent over all texels (MODEL.md, "Metrics").
+// SE ratio in percent over all texels (docs/MODEL.md, "Metrics").
 double seRatioPercent(const Btf& btf, const ParameterLayout& L, const std::vector<double>& x) {
   const Sampling& S = btf.sampling();
   double err = 0.0, ref = 0.0;

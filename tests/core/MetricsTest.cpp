@@ -79,7 +79,7 @@ TEST(Metrics, CompressionRatio) {
 }
 
 TEST(Metrics, ParameterCountsFollowModelMd) {
-  EXPECT_EQ(parameterCountPerTexel(8, 3), 102u);  // MODEL.md: 24 + 48 + 24 + 6
+  EXPECT_EQ(parameterCountPerTexel(8, 3), 102u);  // docs/MODEL.md: 24 + 48 + 24 + 6
   EXPECT_EQ(parameterCountPerTexel(1, 1), 8u);    // 3 + 2 + 1 + 2
   EXPECT_EQ(parameterCountPerTexel(4, 5), 12u + 40u + 20u + 10u);
   EXPECT_EQ(parameterBytes(10, 8, 3), 2040u);

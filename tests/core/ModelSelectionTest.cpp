@@ -78,7 +78,7 @@ TEST_F(ModelSelection, SaysWhenTheLimitsCannotMeetTheTarget) {
 }
 
 TEST(ModelSelectionCount, StoredNumbersLeaveFixedAlphasOut) {
-  EXPECT_EQ(storedNumbers(8, 3, Parameterization::Optimized), 102);  // MODEL.md
+  EXPECT_EQ(storedNumbers(8, 3, Parameterization::Optimized), 102);  // docs/MODEL.md
   EXPECT_EQ(storedNumbers(8, 3, Parameterization::Fixed), 96);
   EXPECT_EQ(storedNumbers(1, 1, Parameterization::Optimized), 3 + 2 + 1 + 2);
 }

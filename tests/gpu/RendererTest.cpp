@@ -51,7 +51,7 @@ GlContext& context() {
   return *ctx;
 }
 
-// Parameters like a fit's: lobe j plays the same role in every texel (MODEL.md:
+// Parameters like a fit's: lobe j plays the same role in every texel (docs/MODEL.md:
 // lobe order is kept across texels), so each lobe has a base centre, bandwidth and
 // colour that texels vary around. Blends of neighbouring texels then stay well
 // conditioned, as in a fitted project (a blend of two opposite centres would be

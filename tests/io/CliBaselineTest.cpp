@@ -1,4 +1,4 @@
-// `lobe eval --baseline pca|tensor|pca,tensor` (CLI.md): both baselines at the fit's bytes (or
+// `lobe eval --baseline pca|tensor|pca,tensor` (docs/CLI.md): both baselines at the fit's bytes (or
 // --bytes), their JSON keys, the text output, and the bad-usage contract (exit 2, one line).
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// `lobe export` (CLI.md, docs/EXPORT.md) on a real fit: the exr preset's manifest
+// `lobe export` (docs/CLI.md, docs/EXPORT.md) on a real fit: the exr preset's manifest
 // and mipmapped OpenEXR arrays, a scene profile that folds the fixed alphas and
 // reports its cost, the glTF scene against the glTF rules for extensions and the
 // extension's own JSON schema (resources/schema), the engine presets' files and

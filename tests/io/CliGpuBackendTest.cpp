@@ -1,4 +1,4 @@
-// `lobe fit/eval --backend cpu|gl|auto` (CLI.md): gl without an OpenGL 4.3 context
+// `lobe fit/eval --backend cpu|gl|auto` (docs/CLI.md): gl without an OpenGL 4.3 context
 // is a usage error (exit 2, one line); auto falls back to cpu with one warning; and a
 // GL fit reaches the CPU fit's SE ratio. LOBE_GL_DISABLE=1 makes GL unavailable
 // (GlContext::createHeadless honours it), so both paths run on any machine.

@@ -1,5 +1,5 @@
 // `lobe sample --layout`, `lobe info` and `lobe slice` on every input layout
-// (CLI.md), and the bad-input contract: one line naming the file, exit code 2,
+// (docs/CLI.md), and the bad-input contract: one line naming the file, exit code 2,
 // no cache file left behind.
 
 #include <OpenImageIO/imageio.h>

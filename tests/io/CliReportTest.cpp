@@ -1,4 +1,4 @@
-// `lobe report` (CLI.md) on real reports: two quick fits (`fit --report`) and the baselines of
+// `lobe report` (docs/CLI.md) on real reports: two quick fits (`fit --report`) and the baselines of
 // `eval --baseline pca,tensor --json`, drawn as SVG and PNG; bad input is exit 2 with one line
 // that names the file and the key.
 

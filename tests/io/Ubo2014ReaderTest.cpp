@@ -40,7 +40,7 @@ using lobe::io::ReadOptions;
 using lobe::io::Ubo2014Factor;
 using lobe::io::Ubo2014WriteOptions;
 
-constexpr double kEps = 1e-5;  // the format's log offset (FORMATS.md 7)
+constexpr double kEps = 1e-5;  // the format's log offset (docs/FORMATS.md 7)
 
 class Ubo2014 : public ::testing::Test {
  protected:
@@ -71,7 +71,7 @@ Sampling tinySampling() {
                   {Direction::fromDegrees(0, 0), Direction::fromDegrees(40, 300)});
 }
 
-// UBO2014 "Dome 1" (FORMATS.md 10): 151 directions.
+// UBO2014 "Dome 1" (docs/FORMATS.md 10): 151 directions.
 std::vector<Direction> dome1() {
   const double theta[] = {0, 11, 23.5, 30, 37.5, 45, 52.5, 60, 67.5, 75};
   const int count[] = {1, 6, 12, 12, 12, 18, 18, 24, 24, 24};
@@ -127,7 +127,7 @@ void expectInputError(F&& f, const std::string& file, const std::string& part) {
 }
 
 // Where the fields of a DFMF file written by writeUbo2014Dfmf* lie, computed
-// from the format description (FORMATS.md 1-6) and the meta size in the file.
+// from the format description (docs/FORMATS.md 1-6) and the meta size in the file.
 struct DfmfOffsets {
   std::size_t metaSize, sampling, width, rotations, model, scalar0, k0, rows0, cols0, u0;
 };

@@ -1,5 +1,5 @@
 // End-to-end stability of `lobe fit` / `lobe eval` on extreme inputs, and the
-// exit codes of CLI.md for bad usage and unreadable inputs.
+// exit codes of docs/CLI.md for bad usage and unreadable inputs.
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>

@@ -48,7 +48,7 @@ void addSums(const MatrixXd& a, const MatrixXd& b, const Sampling& S, double& er
 }
 
 double percent(double err, double ref) {
-  if (ref <= 0) return err > 0 ? 100.0 : 0.0;  // MODEL.md: black texels never divide by zero
+  if (ref <= 0) return err > 0 ? 100.0 : 0.0;  // docs/MODEL.md: black texels never divide by zero
   return 100.0 * err / ref;
 }
 
@@ -335,7 +335,7 @@ ExportModel attempt(const ExportModel& full, int firstMip, double s, double budg
     const auto& f = foldDev[std::size_t(n)];
     const int c = int(std::min_element(f.begin(), f.end()) - f.begin());
     if (f[std::size_t(c)] <= tau) {
-      d.alphaMode[std::size_t(n)] = c;  // a fixed parameterization (MODEL.md Eq. 12)
+      d.alphaMode[std::size_t(n)] = c;  // a fixed parameterization (docs/MODEL.md Eq. 12)
       d.alphaValue[std::size_t(n)] = canonical[c];
     } else if (alphaDev[std::size_t(n)] <= tau) {
       d.alphaMode[std::size_t(n)] = 3;

@@ -39,7 +39,7 @@ Project assembleProject(const HierarchicalFitter& fitter, const HierarchyState& 
     project.levels.push_back(
         {fitter.store(int(i)).width(), fitter.store(int(i)).height(), state.params[i]});
   const ParameterLayout L = s.layout();
-  // The SE ratio (MODEL.md, Metrics) of what is kept: centres normalised,
+  // The SE ratio (docs/MODEL.md, Metrics) of what is kept: centres normalised,
   // numbers rounded to half.
   const metrics::ErrorSums sums =
       levelErrorSums(top, s, quantiseToHalf(L, project.params), backend, inputMax, h.bandTexels);

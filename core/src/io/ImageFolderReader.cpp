@@ -1,11 +1,11 @@
-// Readers for the image-folder layouts (FORMATS.md, "Bonn UBO2003 (and
+// Readers for the image-folder layouts (docs/FORMATS.md, "Bonn UBO2003 (and
 // ATRIUM)" and "UTIA"), the inverse of io/FolderLayouts.h:
 //
 //   ubo2003  DIR/tvTTT_pvPPP/NNNNN tlTTT plPPP tvTTT pvPPP.{jpg|jpeg|png}  8-bit sRGB
 //   atrium   DIR/tvTTT_pvPPP/NNNNN tlTTT plPPP tvTTT pvPPP.hdr             Radiance RGBE, linear
 //   utia     DIR/tvTTT_pvPPP/tlTTT_plPPP_tvTTT_pvPPP.{png|exr}            sRGB / half CIE XYZ
 //
-// What the reader tolerates, where FORMATS.md leaves points unconfirmed:
+// What the reader tolerates, where docs/FORMATS.md leaves points unconfirmed:
 //   - the sampling comes from the names only: lights are the distinct
 //     (tl, pl), views the distinct (tv, pv), each sorted by (theta, phi); the
 //     Bonn prefix and the listing order are never used;
@@ -102,7 +102,7 @@ std::string viewFolderName(const Angles& v) {
   return threeDigits("tv", v.theta) + "_" + threeDigits("pv", v.phi);
 }
 
-// OIIO messages can span lines; ours are one line (STYLE.md).
+// OIIO messages can span lines; ours are one line.
 std::string firstLine(std::string message) {
   const std::size_t end = message.find('\n');
   if (end != std::string::npos) message.resize(end);

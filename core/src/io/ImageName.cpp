@@ -1,5 +1,5 @@
 // Image and view-folder names of the UBO2003, ATRIUM and UTIA layouts
-// (FORMATS.md). Only the standard library is used: this file is also built
+// (docs/FORMATS.md). Only the standard library is used: this file is also built
 // into a libFuzzer target, so every byte string, embedded NULs included, must
 // come back as true or false without exceptions or out-of-range reads.
 //

@@ -1,7 +1,7 @@
-// The Bonn UBO2014 `.btf` reader (FORMATS.md, "Bonn UBO2014 .btf"): DFMF,
+// The Bonn UBO2014 `.btf` reader (docs/FORMATS.md, "Bonn UBO2014 .btf"): DFMF,
 // FMF12, FMF06 and BDI files, memory mapped and decoded on demand.
 //
-// Choices where FORMATS.md and the public readers (btflib's MATLAB reader by
+// Choices where docs/FORMATS.md and the public readers (btflib's MATLAB reader by
 // the format's authors, pysmtb's Python reader) leave room. Unconfirmed ones
 // are marked; none has been checked against a real UBO2014 file here.
 //   - Row order: SxV row y W + x is image row y, top first (ReadOptions::
@@ -16,7 +16,7 @@
 //     clear and ReadOptions::includeCosine is set.
 //   - Colour models, undone as btflib's undecorrelate does, eps = 1e-5 (its
 //     default drr_eps; pysmtb's dynamic_range_eps): 0 RGB; 1 YUV with the
-//     FORMATS.md matrix; 3 PCA rgb = v M + mean with v a row vector and M the
+//     docs/FORMATS.md matrix; 3 PCA rgb = v M + mean with v a row vector and M the
 //     f32[9] read row major, M[i][j] = f32[3 i + j] (btflib reads it with
 //     fread_matrix; its element order is unconfirmed); 4 YCoCg with btflib's
 //     rows [1, 1, -1], [1, 0, 1], [1, -1, -1]; 9, 10, 11 Y log variants and
@@ -25,7 +25,7 @@
 //     CIE L*a*b* (L in 0..100) to XYZ with the D65 white and then to LINEAR
 //     sRGB (IEC 61966-2-1 matrix) - unconfirmed. 5, 6 (spectral) and unknown
 //     models are refused.
-//   - FMF: U rows are (v nL + l) nC + c (channel fastest, FORMATS.md 8). Of
+//   - FMF: U rows are (v nL + l) nC + c (channel fastest, docs/FORMATS.md 8). Of
 //     the two component counts the second one is used, as btflib does; a
 //     differing first one is a warning. A dynamic-range-reduction method other
 //     than 0 is undone with exp(v) - eps (btflib's restore_dynamic_range). The
@@ -134,7 +134,7 @@ float halfToFloat(std::uint16_t bits) {
   return float(h);
 }
 
-// ---- Common header (FORMATS.md 2-5) ----
+// ---- Common header (docs/FORMATS.md 2-5) ----
 
 struct Meta {
   std::uint32_t version = 0;
@@ -248,7 +248,7 @@ void skipRotations(ByteCursor& c) {
   c.take(std::uint64_t(count) * 36, "rotation matrices");
 }
 
-// ---- Colour models (FORMATS.md 7) ----
+// ---- Colour models (docs/FORMATS.md 7) ----
 
 struct ColourModel {
   std::int32_t model = 0;
@@ -355,7 +355,7 @@ class Ubo2014Source : public BtfSource {
     path_ = std::move(name);
   }
 
-  // The header every layout shares (FORMATS.md 1-4): signature, meta block,
+  // The header every layout shares (docs/FORMATS.md 1-4): signature, meta block,
   // sampling and texture size, which it checks and stores.
   Meta readCommonHeader(ByteCursor& c, const SignatureInfo& sig) {
     c.seek(sig.text.size());
@@ -404,7 +404,7 @@ class Ubo2014Source : public BtfSource {
   std::vector<float> cosineScale_;  // per pair: 1, or cos theta_l to add the cosine
 };
 
-// One factorised matrix M ~= U SxV^T (FORMATS.md 6, 8).
+// One factorised matrix M ~= U SxV^T (docs/FORMATS.md 6, 8).
 struct Factor {
   int scalarSize = 4;
   Eigen::Index k = 0;
@@ -713,7 +713,7 @@ class FactorisedSource final : public Ubo2014Source {
   std::vector<Factor> factors_;
 };
 
-// BDI: uncompressed ABRDF chunks (FORMATS.md 9).
+// BDI: uncompressed ABRDF chunks (docs/FORMATS.md 9).
 class BdiSource final : public Ubo2014Source {
  public:
   BdiSource(const SignatureInfo& sig, std::span<const std::uint8_t> bytes, std::string name,

@@ -35,7 +35,7 @@ constexpr Index kTexelBlock = 64;
 // SxV rows per streamed block.
 constexpr std::size_t kSxvBlock = 4096;
 
-// The reader's YUV -> RGB matrix (FORMATS.md 7).
+// The reader's YUV -> RGB matrix (docs/FORMATS.md 7).
 Eigen::Matrix3d yuvToRgb() {
   Eigen::Matrix3d m;
   m << 1, 0, 1.13983, 1, -0.39465, -0.5806, 1, 2.03211, 0;
@@ -145,7 +145,7 @@ void checkLayout(const std::string& path, int width, int height, const Sampling&
     fail("meta version " + std::to_string(metaVersion) + " is not 1..4");
 }
 
-// Signature, meta block, sampling and texture size (FORMATS.md 1-4).
+// Signature, meta block, sampling and texture size (docs/FORMATS.md 1-4).
 void writeCommonHeader(FileWriter& w, std::string_view signature, int metaVersion, bool cosineFlag,
                        const Sampling& s, int width, int height,
                        const char* const channelNames[3]) {

@@ -26,8 +26,8 @@ namespace lobe::ui {
 
 // What the worker and the GUI thread share for one run. Progress and error
 // maps are coalesced: the worker keeps only the newest and posts one delivery
-// at a time, so a fast fit never floods the event loop (STYLE.md, "only the
-// newest is rendered").
+// at a time, so a fast fit never floods the event loop, only the
+// newest is rendered.
 struct FitController::Shared {
   std::atomic<bool> cancel{false}, pause{false};
   std::mutex mutex;
@@ -268,7 +268,7 @@ void FitController::runFit(std::shared_ptr<Shared> sh, FitRequest req, int run) 
       };
       HierarchicalFitter::Control ctl;
       ctl.progress = [&](const HierarchyEvent& e) {
-        // The report's trace, as `lobe fit` keeps it (CLI.md, "trace").
+        // The report's trace, as `lobe fit` keeps it (docs/CLI.md, "trace").
         if (e.seconds - lastTrace >= 0.25 || trace.empty()) {
           trace.push_back({{"t", e.seconds},
                            {"se_ratio_percent", e.seRatioPercent},

@@ -2,7 +2,8 @@
 // The per-channel PCA baseline: for each channel c the T x K matrix M_c (rows = texels, columns =
 // direction pairs, the "apparent BRDF" matrix) is approximated by M_c ~ 1 mean_c^T + W_c B_c^T
 // with C components. Mean, weights and basis are stored as half floats, like the SRBF model's
-// parameters, so the two are compared at equal bytes and equal precision (MODEL.md, "Metrics").
+// parameters, so the two are compared at equal bytes and equal precision (docs/MODEL.md,
+// "Metrics").
 
 #include <cstddef>
 

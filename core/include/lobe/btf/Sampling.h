@@ -1,6 +1,6 @@
 #pragma once
 // The measured direction pairs of a BTF and their quadrature weights.
-// Shared by readers, the fitter and (later) the slice views (DESIGN.md).
+// Shared by readers, the fitter and (later) the slice views (README.md, "Layout").
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -8,7 +8,7 @@
 
 namespace lobe {
 
-// One measured direction, in the tangent frame with z up (MODEL.md, "Data").
+// One measured direction, in the tangent frame with z up (docs/MODEL.md, "Data").
 struct Direction {
   double thetaDeg = 0.0;
   double phiDeg = 0.0;
@@ -18,7 +18,7 @@ struct Direction {
 };
 
 // K = nL x nV pairs, ordered view-major with the light fastest:
-// pair k = v * nL + l, as in the UBO2014 U matrix rows (FORMATS.md).
+// pair k = v * nL + l, as in the UBO2014 U matrix rows (docs/FORMATS.md).
 class Sampling {
  public:
   Sampling() = default;

@@ -1,9 +1,8 @@
 #pragma once
-// The texel-major, half-precision, memory-mapped BTF store (DESIGN.md, "Data
-// flow"): the ABRDF of one texel (all K pairs, RGB) is contiguous, which is the
-// fitter's access pattern. Raw data arrives one image per pair; buildStore
-// transposes it while streaming, with peak memory bounded by a budget rather
-// than by the input size.
+// The texel-major, half-precision, memory-mapped BTF store (docs/INPUT.md): the ABRDF of one texel
+// (all K pairs, RGB) is contiguous, which is the fitter's access pattern. Raw data arrives one
+// image per pair; buildStore transposes it while streaming, with peak memory bounded by a budget
+// rather than by the input size.
 //
 // A store is a `.lbtf` file of version 2 (io/NativeStore.h describes version 1):
 //

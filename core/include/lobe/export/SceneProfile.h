@@ -15,7 +15,7 @@ struct SceneProfile {
   // Largest on-screen density: screen pixels per texel of the finest level along an
   // edge. 1 needs mip 0; 0.25 (a pixel covers 4 x 4 texels at most) needs mip 2 and up.
   double maxTexelDensity = 1.0;
-  // The SE ratio (percent, MODEL.md "Metrics") the pruned export may add against
+  // The SE ratio (percent, docs/MODEL.md "Metrics") the pruned export may add against
   // the full one, on every exported level.
   double errorBudgetPercent = 0.0;
   int lights = 1;  // lights the generated shading function loops over (1..8)

@@ -1,6 +1,6 @@
 #pragma once
 // What a finished hierarchical fit becomes: the Project (every level's
-// parameters, the settings) with its fit report (docs CLI.md, "Report JSON").
+// parameters, the settings) with its fit report (docs/CLI.md, "Report JSON").
 // Shared by `lobe fit` and lobe-studio's fit panel, so the two write the same
 // project and the same report keys.
 
@@ -31,7 +31,7 @@ nlohmann::json levelsReport(const HierarchyState& state);
 // The project of a fit that reached the finest level (state.params has one
 // vector per level of `fitter`), with its report: the errors are measured on
 // the parameters as stored (quantiseToHalf) through `backend`. The report has
-// every key of CLI.md that the fit itself knows; callers add theirs
+// every key of docs/CLI.md that the fit itself knows; callers add theirs
 // ("stopped", "target_met", "model_selection").
 Project assembleProject(const HierarchicalFitter& fitter, const HierarchyState& state,
                         const FitRunInfo& run, GradientBackend& backend, double inputMax);

@@ -1,6 +1,6 @@
 #pragma once
 // The batch interface through which many texel solvers advance in lockstep
-// (DESIGN.md, "The fitting engine"): a batch of (texel, x) in, (f, g) out.
+// (docs/FITTING.md): a batch of (texel, x) in, (f, g) out.
 // Implemented by the CPU backend here and by the GL compute backend (gpu/).
 
 #include <span>

@@ -1,5 +1,5 @@
 #pragma once
-// The spatial smoothness of hierarchical fitting, Eq. (15)-(20) (MODEL.md,
+// The spatial smoothness of hierarchical fitting, Eq. (15)-(20) (docs/MODEL.md,
 // section 5): for texel t at level i, over its valid neighbours t' in N'_i(t),
 //
 //   E_addl = b_mu E_mu + b_xi E_xi + b_lambda E_lambda + b_lx E_lx + b_alpha E_alpha   (15)

@@ -3,7 +3,7 @@
 //
 // Each texel is a small bounded problem. Its L-BFGS-B solver is a reverse-
 // communication state machine, so a batch of solvers hands all pending points
-// to the GradientBackend in one call (DESIGN.md). A fit alternates the blocks
+// to the GradientBackend in one call (README.md, "Layout"). A fit alternates the blocks
 // mu (exact bounded least squares by default), xi, lambda and alpha, round by
 // round until E stops falling, then refines all blocks jointly.
 

@@ -1,5 +1,5 @@
 #pragma once
-// Upsampling by joint least squares, Eq. (13)-(14) (MODEL.md, section 5): the
+// Upsampling by joint least squares, Eq. (13)-(14) (docs/MODEL.md, section 5): the
 // initial parameters of a texel at level i are a blend of the fitted
 // parameters of the level i-1 texels around its parent, with the blend
 // weights that best reproduce its data from theirs:

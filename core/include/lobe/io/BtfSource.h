@@ -1,5 +1,5 @@
 #pragma once
-// A raw BTF on disk, read in its own order (DESIGN.md, "Data flow"): image
+// A raw BTF on disk, read in its own order (docs/INPUT.md): image
 // folders deliver one image per (light, view) pair, factorised or chunked
 // `.btf` files deliver bands of texel rows cheaply. The texel-major store
 // (btf/TexelStore.h) is built from either access and is what the fitter reads.
@@ -7,7 +7,7 @@
 // Conventions shared by every source:
 //   - values are linear RGB radiance ratios as measured, HDR, never clamped;
 //   - the foreshortening cosine is included, as in photographs of a sample
-//     (MODEL.md, section 6.3: "Measured BTFs already hold the cosine"). A
+//     (docs/MODEL.md, section 6.3: "Measured BTFs already hold the cosine"). A
 //     UBO2014 file whose cosine flag is clear is multiplied by cos theta_l;
 //   - texel t = y W + x, y = 0 the top image row (see ReadOptions::flipRows);
 //   - pair k = v nL + l, light fastest (btf/Sampling.h).
@@ -27,7 +27,7 @@ class Btf;
 namespace lobe::io {
 
 struct ReadOptions {
-  // UBO2014 readers disagree on the row order of SxV (FORMATS.md 7). false:
+  // UBO2014 readers disagree on the row order of SxV (docs/FORMATS.md 6). false:
   // row y of the file is image row y, top first (our documented default).
   bool flipRows = false;
   // UBO2014: multiply by cos theta_l when the file's cosine flag is clear, so
@@ -102,7 +102,7 @@ std::unique_ptr<BtfSource> ownedMemorySource(lobe::Btf btf, std::string format,
 // are skipped with a warning when the other images are complete.
 std::unique_ptr<BtfSource> openImageFolder(const std::string& dir, const ReadOptions& options = {});
 
-// One image file name of a folder layout, parsed (FORMATS.md):
+// One image file name of a folder layout, parsed (docs/FORMATS.md):
 //   UBO2003/ATRIUM "NNNNN tlTTT plPPP tvTTT pvPPP.ext", UTIA "tlTTT_plPPP_tvTTT_pvPPP.ext".
 struct ImageName {
   enum class Style { Bonn, Utia } style = Style::Bonn;

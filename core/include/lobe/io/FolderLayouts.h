@@ -1,6 +1,6 @@
 #pragma once
 // Writers for the image-folder layouts that measured BTFs ship in
-// (FORMATS.md): one image per (light, view) pair, W x H pixels, pixel (x, y)
+// (docs/FORMATS.md): one image per (light, view) pair, W x H pixels, pixel (x, y)
 // = texel y W + x, top row first. Used by `lobe sample` and to make test
 // folders for the readers.
 //
@@ -8,14 +8,14 @@
 //            8-bit sRGB. NNNNN = l nV + v, the capture index with the view
 //            fastest, which matches the one published example
 //            ("tv030_pv030/00008 tl000 pl000 tv030 pv030.jpg"); readers must
-//            not rely on it (FORMATS.md).
+//            not rely on it (docs/FORMATS.md).
 //   Utia:    DIR/tvTTT_pvPPP/tlTTT_plPPP_tvTTT_pvPPP.{png|exr}
 //            png: 8-bit sRGB; exr: half-float CIE XYZ (D65 white), channels
 //            named X, Y, Z, values unclipped.
 //   Atrium:  DIR/tvTTT_pvPPP/NNNNN tlTTT plPPP tvTTT pvPPP.hdr
 //            the Bonn names and prefix of Ubo2003, as Radiance RGBE images of
-//            linear RGB (FORMATS.md: "ATRIUM ships the same layout as
-//            Radiance .hdr files"). RGBE keeps about 8 bits of mantissa per
+//            linear RGB (docs/FORMATS.md: ATRIUM uses the Bonn names for
+//            Radiance .hdr images). RGBE keeps about 8 bits of mantissa per
 //            pixel, shared by the three channels, and cannot hold negative
 //            values, which are written as 0.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// What the CLI and the GUI accept as INPUT (docs CLI.md): `@default` (the
+// What the CLI and the GUI accept as INPUT (docs/CLI.md): `@default` (the
 // embedded sample), `@MATERIAL[:SIZE]` (the generator's materials), an image
 // folder, a UBO2014 `.btf` or a native `.lbtf` store.
 

@@ -1,5 +1,5 @@
 #pragma once
-// Writes Bonn UBO2014 `.btf` files (FORMATS.md, "Bonn UBO2014 .btf") for
+// Writes Bonn UBO2014 `.btf` files (docs/FORMATS.md, "Bonn UBO2014 .btf") for
 // tests, `lobe sample --layout btf` and benchmarks: DFMF from an in-memory
 // BTF (truncated SVD per YUV channel) or from given factors, plus FMF and BDI
 // files from given factors or values. Files are written to `path.tmp` and
@@ -22,7 +22,7 @@ class Btf;
 
 namespace lobe::io {
 
-// One factorised matrix of a UBO2014 file, M ~= U SxV^T (FORMATS.md 6): U is
+// One factorised matrix of a UBO2014 file, M ~= U SxV^T (docs/FORMATS.md 6): U is
 // rows x k and SxV cols x k, both row major. rows = nL nV (DFMF) or 3 nL nV
 // (FMF, channel fastest); cols = W H, row y W + x.
 struct Ubo2014Factor {
@@ -75,7 +75,7 @@ Ubo2014Dfmf factoriseUbo2014Dfmf(const lobe::Btf& btf, int components);
 Ubo2014Dfmf writeUbo2014Dfmf(const std::string& path, const lobe::Btf& btf, int components);
 
 // Writes `!DFMF08FCR` from given per-channel factors (rows nL nV, cols W H)
-// in `colourModel` (FORMATS.md 7). Throws InputError for sizes that do not
+// in `colourModel` (docs/FORMATS.md 7). Throws InputError for sizes that do not
 // fit, and for values the scalar size cannot hold; WorkError for I/O.
 void writeUbo2014DfmfFactors(const std::string& path, int width, int height,
                              const Sampling& sampling, const std::array<Ubo2014Factor, 3>& channels,

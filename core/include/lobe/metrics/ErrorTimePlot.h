@@ -1,5 +1,5 @@
 #pragma once
-// The plot of error against run time behind `lobe report` (CLI.md): one curve per fit report
+// The plot of error against run time behind `lobe report` (docs/CLI.md): one curve per fit report
 // (its `trace` of (t, se_ratio_percent)), one marker per single-point report (a baseline: just
 // `se_ratio_percent` and `fit_seconds`), a log-scale error axis, and a legend with each run's
 // final figures. The model is built once and drawn by two writers, SVG and PNG, through one

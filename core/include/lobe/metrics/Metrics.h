@@ -1,6 +1,6 @@
 #pragma once
 // Error and size metrics for comparing an approximation with a measured BTF
-// (MODEL.md, "Metrics"): SE ratio, PSNR, compression ratio, per-texel errors.
+// (docs/MODEL.md, "Metrics"): SE ratio, PSNR, compression ratio, per-texel errors.
 
 #include <algorithm>
 #include <cmath>
@@ -12,7 +12,7 @@
 
 namespace lobe::metrics {
 
-// Running sums for SE ratio = sum ||rho - rho^||^2 / sum ||rho||^2 (MODEL.md "Metrics"), in
+// Running sums for SE ratio = sum ||rho - rho^||^2 / sum ||rho||^2 (docs/MODEL.md "Metrics"), in
 // double so that 10^9 float samples still sum without visible loss.
 struct ErrorSums {
   double squaredError = 0;
@@ -35,7 +35,7 @@ struct ErrorSums {
 // is beyond any float-vs-float difference (a 1-ulp float error on every sample is ~140 dB).
 inline constexpr double kPsnrCapDb = 200.0;
 
-// 100 * squaredError / squaredReference. Black reference (MODEL.md: must not divide by zero):
+// 100 * squaredError / squaredReference. Black reference (docs/MODEL.md: must not divide by zero):
 // 0 if the approximation is black too, else 100 (the error is all there is).
 double seRatioPercent(const ErrorSums& sums);
 
@@ -46,7 +46,7 @@ double psnrDb(const ErrorSums& sums);
 // raw / stored; 0 when stored is 0 (undefined, and JSON must stay finite).
 double compressionRatio(std::size_t rawBytes, std::size_t storedBytes);
 
-// Parameters per texel of the SRBF model (MODEL.md, Eq. (8)/(11)): 3J colours + 2*J*Np centre
+// Parameters per texel of the SRBF model (docs/MODEL.md, Eq. (8)/(11)): 3J colours + 2*J*Np centre
 // degrees of freedom + J*Np bandwidths + 2*Np alphas. J = 8, Np = 3 -> 102.
 std::size_t parameterCountPerTexel(int J, int Np);
 // Bytes of all texels' parameters stored as half floats, as in the paper (2 bytes per number).

@@ -5,8 +5,8 @@
 //   mu[J][3] | xi[J][Np][3] | lambda[J][Np] | alpha[Np][2]
 //
 // Centres xi are stored as unnormalised 3-vectors and normalised inside the
-// model (MODEL.md, "Numerical care": no pole singularity). Stored to disk or
-// counted for compression they are 2 numbers each (MODEL.md: 102 for J=8, Np=3).
+// model (docs/MODEL.md, "Numerical care": no pole singularity). Stored to disk or
+// counted for compression they are 2 numbers each (docs/MODEL.md: 102 for J=8, Np=3).
 
 #include <cassert>
 #include <cstdint>

@@ -1,6 +1,6 @@
 #pragma once
 // The scalar reference implementation of the SRBF model, in double.
-// Written to read like MODEL.md, not to be fast: every other evaluation
+// Written to read like docs/MODEL.md, not to be fast: every other evaluation
 // (the float CPU kernel, the GL shaders) is tested against it.
 
 #include <Eigen/Core>

@@ -1,7 +1,7 @@
 #pragma once
 // Synthetic BTFs that behave like measured ones: the embedded default sample,
 // test data and `lobe sample`. The materials are not built to suit the SRBF
-// model; they carry what real captures carry (MODEL.md, "Data"): a height
+// model; they carry what real captures carry (docs/MODEL.md, "Data"): a height
 // field with cast shadows, parallax and masking, spatially varying albedo and
 // roughness, a glossy microfacet lobe, the cosine factor and a little
 // interreflected light.

@@ -1,5 +1,5 @@
 #pragma once
-// Typed errors for expected failures (STYLE.md): caught at the CLI/UI boundary
+// Typed errors for expected failures: caught at the CLI/UI boundary
 // and turned into one line that names the file and the problem.
 
 #include <stdexcept>
@@ -7,7 +7,7 @@
 
 namespace lobe {
 
-// Bad usage or bad input: CLI exit code 2 (CLI.md).
+// Bad usage or bad input: CLI exit code 2 (docs/CLI.md).
 class InputError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

@@ -1,5 +1,5 @@
 #pragma once
-// The project logger: one sink, levels, thread-safe. No stray printf (STYLE.md).
+// The project logger: one sink, levels, thread-safe. No stray printf.
 
 #include <functional>
 #include <string>

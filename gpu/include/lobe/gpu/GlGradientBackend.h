@@ -1,5 +1,5 @@
 #pragma once
-// The OpenGL 4.3 compute GradientBackend (DESIGN.md, "The fitting engine"): E_err of
+// The OpenGL 4.3 compute GradientBackend (docs/FITTING.md): E_err of
 // Eq. (10), its gradient and the mu normal equations for a whole batch of texels in
 // one dispatch (shaders/fit/gradient.comp, shaders/fit/mu_system.comp), with the
 // bound BTF resident in buffer textures; a call moves only parameters and results.

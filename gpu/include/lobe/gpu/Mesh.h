@@ -1,7 +1,7 @@
 #pragma once
 // Triangle meshes to show a BTF on (CPU data; GlMesh puts one on the GPU): a
 // plane, a UV sphere and a draped cloth. Every vertex carries the tangent frame the
-// BTF is defined in (MODEL.md "Data": z up = the normal):
+// BTF is defined in (docs/MODEL.md "Data": z up = the normal):
 //
 //   x = tangent T = dP/du (along texel columns, increasing x),
 //   y = B = tangent.w * cross(N, T), towards decreasing v (up the sample image, whose
