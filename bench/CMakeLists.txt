@@ -3,5 +3,5 @@ file(GLOB LOBE_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
 foreach(src ${LOBE_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE lobe::core lobe::gpu lobe::warnings benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE lobe::core lobe::gpu_internals lobe::warnings benchmark::benchmark)
 endforeach()

@@ -26,16 +26,16 @@
 #include <random>
 #include <vector>
 
+#include "GlMesh.h"
+#include "OffscreenTarget.h"
+#include "ParameterTextures.h"
+#include "RawBtfTextures.h"
+#include "Renderer.h"
 #include "lobe/btf/Btf.h"
 #include "lobe/gpu/Camera.h"
 #include "lobe/gpu/GlContext.h"
-#include "lobe/gpu/GlMesh.h"
 #include "lobe/gpu/Mesh.h"
-#include "lobe/gpu/OffscreenTarget.h"
 #include "lobe/gpu/ParameterMips.h"
-#include "lobe/gpu/ParameterTextures.h"
-#include "lobe/gpu/RawBtfTextures.h"
-#include "lobe/gpu/Renderer.h"
 #include "lobe/io/BtfSource.h"
 #include "lobe/io/Input.h"
 

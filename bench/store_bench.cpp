@@ -21,6 +21,7 @@
 
 #include "lobe/btf/TexelStore.h"
 #include "lobe/io/BtfSource.h"
+#include "lobe/io/StoreBuild.h"
 #include "lobe/io/Ubo2014Writer.h"
 
 namespace {
@@ -53,7 +54,7 @@ void build(const lobe::io::BtfSource& src, const std::string& storePath, double 
   lobe::StoreBuildOptions o;
   o.memoryBudgetBytes = std::size_t(budgetGiB * double(std::size_t(1) << 30));
   const auto t = Clock::now();
-  const lobe::TexelStore s = lobe::buildStore(src, storePath, o);
+  const lobe::TexelStore s = lobe::io::buildStore(src, storePath, o);
   std::printf("store: %dx%d texels, %d pairs, %.2f GB, built in %.1f s (budget %.1f GiB)\n",
               s.width(), s.height(), s.pairCount(), double(s.dataBytes()) / 1e9, since(t),
               budgetGiB);

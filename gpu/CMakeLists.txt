@@ -21,3 +21,10 @@ add_library(lobe_gpu STATIC ${LOBE_GPU_SOURCES} ${LOBE_EMBEDDED_SHADERS})
 add_library(lobe::gpu ALIAS lobe_gpu)
 target_include_directories(lobe_gpu PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(lobe_gpu PUBLIC lobe::core PkgConfig::EPOXY PRIVATE lobe::warnings)
+
+# The GL implementation headers of gpu/src, for white-box tests and benchmarks
+# only: the public headers (include/) carry no GL type.
+add_library(lobe_gpu_internals INTERFACE)
+add_library(lobe::gpu_internals ALIAS lobe_gpu_internals)
+target_include_directories(lobe_gpu_internals INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(lobe_gpu_internals INTERFACE lobe::gpu)

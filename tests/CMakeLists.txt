@@ -12,7 +12,8 @@ function(lobe_add_test_folder folder)
   set(target lobe_tests_${folder})
   add_executable(${target} ${sources})
   target_link_libraries(${target} PRIVATE lobe::core lobe::warnings GTest::gtest_main OpenImageIO::OpenImageIO ${extra_libs})
-  target_compile_definitions(${target} PRIVATE LOBE_CLI_PATH="$<TARGET_FILE:lobe>")
+  target_compile_definitions(${target} PRIVATE LOBE_CLI_PATH="$<TARGET_FILE:lobe>"
+                                                LOBE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
   add_dependencies(${target} lobe)
   gtest_discover_tests(${target} PROPERTIES LABELS ${folder} DISCOVERY_TIMEOUT 60)
@@ -20,9 +21,9 @@ endfunction()
 
 lobe_add_test_folder(core)
 lobe_add_test_folder(io)
-lobe_add_test_folder(numerics lobe::gpu)
+lobe_add_test_folder(numerics lobe::gpu_internals)
 # GPU tests run on llvmpipe in CI and never skip: no GL 4.3 context is a failure.
-lobe_add_test_folder(gpu lobe::gpu)
+lobe_add_test_folder(gpu lobe::gpu_internals)
 # Qt Test tests of lobe-studio's widgets (label ui), see tests/ui/CMakeLists.txt.
 if(LOBE_BUILD_GUI)
   add_subdirectory(ui)

@@ -30,16 +30,16 @@
 #include "lobe/btf/Btf.h"
 #include "lobe/btf/TexelStore.h"
 #include "lobe/fit/CpuGradientBackend.h"
-#include "lobe/fit/FitResult.h"
 #include "lobe/fit/HierarchicalFitter.h"
 #include "lobe/fit/ModelSelection.h"
 #include "lobe/fit/TexelFitter.h"
-#include "lobe/gpu/GlGradientBackend.h"
+#include "lobe/gpu/BackendChoice.h"
 #include "lobe/io/FolderLayouts.h"
 #include "lobe/io/ImageFile.h"
 #include "lobe/io/Input.h"
 #include "lobe/io/NativeStore.h"
 #include "lobe/io/Ubo2014Writer.h"
+#include "lobe/job/FitJob.h"
 #include "lobe/metrics/Metrics.h"
 #include "lobe/project/Project.h"
 #include "lobe/synth/MaterialGenerator.h"
@@ -50,34 +50,6 @@ namespace lobe::cli {
 namespace {
 
 using nlohmann::json;
-
-const char* kUsage =
-    "usage: lobe <command> [options]\n"
-    "  sample -o DIR [--layout ubo2003|utia|atrium|btf|native] [--size N] [--material NAME]\n"
-    "      [--seed S] [--image jpg|png|exr|hdr] [--components K]\n"
-    "  info INPUT [--json]\n"
-    "  slice INPUT --light T,P --view T,P -o IMAGE(.exr|.png|.hdr)\n"
-    "  fit INPUT -o PROJECT [--lobes J] [--variates Np] [--param optimized|fixed]\n"
-    "      [--smooth MU,XI,LAMBDA,LX,ALPHA] [--no-hierarchy] [--passes N] [--finest-passes N]\n"
-    "      [--resume] [--backend cpu|gl|auto]\n"
-    "      [--from PROJECT (add lobes to an earlier fit)] [--fine-iterations N]\n"
-    "      [--fine-lm-iterations N] [--polish FRACTION] [--polish-iterations N] [--polish-stride "
-    "S]\n"
-    "      [--rescue FRACTION] [--no-align] [--lambda-max L (bandwidth bound, 32)]\n"
-    "      [--threads N] [--seed S] [--time-limit SEC] [--target-se PERCENT] [--report FILE]\n"
-    "      [--max-lobes J] [--max-variates Np] (with --target-se and no --lobes: J, Np and the\n"
-    "      parameterization are chosen by trial fits)\n"
-    "      [--mu exact|lbfgsb] [--growth all|incremental] [--rounds N] [--joint-iterations N]\n"
-    "      [--lm-iterations N] [--replace-passes N] [--init greedy|paper]\n"
-    "  eval PROJECT [--against INPUT] [--json] [--baseline pca|tensor|pca,tensor] [--bytes N]\n"
-    "      [--backend cpu|gl|auto]\n"
-    "  report REPORT.json [REPORT2.json ...] -o PLOT.svg|PLOT.png [--title T] [--labels A,B,...]\n"
-    "  render PROJECT (--light T,P --view T,P | --scene SCENE.json) -o IMAGE [--backend gl|cpu]\n"
-    "      [--mode filter|reconstruct|raw] [--level N] [--size WxH] [--input INPUT]\n"
-    "  export PROJECT --preset exr|gltf|unity|unreal|godot [--scene SCENE.json] -o DIR\n"
-    "      [--input INPUT|none] [--json]\n"
-    "INPUT: an image folder (UBO2003, UTIA, ATRIUM), a UBO2014 .btf, a native store (.lbtf),\n"
-    "       or @default (the embedded sample) / @MATERIAL[:SIZE]\n";
 
 // A progress bar on a terminal, plain lines every few seconds otherwise.
 class Progress {
@@ -92,18 +64,22 @@ class Progress {
                    std::string(width - filled, '.').c_str(), s.stage.substr(0, 24).c_str(),
                    s.seRatioPercent, s.seconds);
       std::fflush(stderr);
+      lineOpen_ = true;
     } else if (now - last_ > std::chrono::seconds(5)) {
       std::fprintf(stderr, "lobe: %.1fs %s %d/%d SE %.4f%%\n", s.seconds, s.stage.c_str(),
                    s.texelsDone, s.texelsTotal, s.seRatioPercent);
       last_ = now;
     }
   }
+  // Ends the bar's line (once; a fit of several rounds has one bar per round).
   void finish() {
-    if (tty_) std::fprintf(stderr, "\n");
+    if (lineOpen_) std::fprintf(stderr, "\n");
+    lineOpen_ = false;
   }
 
  private:
   bool tty_;
+  bool lineOpen_ = false;
   std::chrono::steady_clock::time_point last_{};
 };
 
@@ -120,8 +96,7 @@ void writeJson(const std::string& path, const json& j) {
 }
 
 int cmdSample(int argc, char** argv) {
-  Args a(argc, argv, 2, {},
-         {"-o", "--layout", "--size", "--material", "--seed", "--image", "--components"});
+  const Args a(argc, argv, 2, *findCommand("sample"));
   if (!a.has("-o")) throw InputError("sample: -o DIR is required");
   synth::MaterialSpec spec;
   spec.name = a.get("--material", "default");
@@ -161,7 +136,7 @@ int cmdSample(int argc, char** argv) {
 }
 
 int cmdInfo(int argc, char** argv) {
-  Args a(argc, argv, 2, {"--json"}, {});
+  const Args a(argc, argv, 2, *findCommand("info"));
   const std::string input = a.onlyPositional("INPUT");
   const auto source = io::openInput(input);
   for (const std::string& w : source->warnings()) log::warning(w);
@@ -198,7 +173,7 @@ int cmdInfo(int argc, char** argv) {
 }
 
 int cmdSlice(int argc, char** argv) {
-  Args a(argc, argv, 2, {}, {"--light", "--view", "-o"});
+  const Args a(argc, argv, 2, *findCommand("slice"));
   const std::string input = a.onlyPositional("INPUT");
   if (!a.has("--light") || !a.has("--view") || !a.has("-o"))
     throw InputError("slice: --light T,P --view T,P -o IMAGE are required");
@@ -248,128 +223,27 @@ SmoothnessWeights parseSmooth(const std::string& v) {
   return w;
 }
 
-std::string hex64(std::uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
-  return buf;
-}
-
-// --target-se without --lobes: after the trials pick J, a fit that misses the
-// target grows J (section 7.1's incremental J, through --from) and fits again,
-// until the target is met or --max-lobes is reached. Each round is a cmdFit of
-// its own; this carries what the rounds share.
-struct TargetGrowth {
-  bool active = false;         // this cmdFit is a growth round
-  double secondsBefore = 0.0;  // fitting time of the earlier rounds
-  nlohmann::json selection;    // the trials' report
-  nlohmann::json rounds = nlohmann::json::array();
-  int maxLobes = 32;
-};
-TargetGrowth gGrowth;
-
-// The arguments of the next round: the user's, with J and the start replaced.
-std::vector<std::string> growthArguments(int argc, char** argv, const std::string& output,
-                                         const FitSettings& s, int lobes) {
-  std::vector<std::string> out;
-  for (int i = 0; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--resume") continue;
-    if (arg == "--lobes" || arg == "--from" || arg == "--variates" || arg == "--param") {
-      ++i;  // and its value
-      continue;
-    }
-    out.push_back(arg);
-  }
-  for (const std::string& a :
-       {std::string("--from"), output, std::string("--lobes"), std::to_string(lobes),
-        std::string("--variates"), std::to_string(s.variates), std::string("--param"),
-        toString(s.parameterization)})
-    out.push_back(a);
-  return out;
-}
-
-json selectionReport(const ModelChoice& choice, double targetSe) {
-  json trials = json::array();
-  for (const SelectionTrial& t : choice.trials)
-    trials.push_back({{"lobes", t.lobes},
-                      {"variates", t.variates},
-                      {"parameterization", toString(t.parameterization)},
-                      {"se_ratio_percent", t.seRatioPercent},
-                      {"seconds", t.seconds},
-                      {"meets", t.meets}});
-  return {{"target_se_percent", targetSe},
-          {"trials_met_target", choice.meetsTarget},
-          {"lobes", choice.settings.lobes},
-          {"variates", choice.settings.variates},
-          {"parameterization", toString(choice.settings.parameterization)},
-          {"projected_se_ratio_percent", choice.projectedSeRatioPercent},
-          {"trials", trials}};
-}
-
 // The gradient backend of --backend cpu|gl|auto (docs/CLI.md; cpu by default). gl needs an
 // OpenGL 4.3 core context, made headless on this thread (which then owns it): without
 // one, gl is a usage error (exit 2) that says what is missing, and auto falls back to
 // cpu with a warning. `renderer` receives GL_RENDERER when the GL backend is used.
 std::unique_ptr<GradientBackend> makeBackend(const std::string& command, const std::string& name,
                                              std::string& renderer) {
-  if (name != "cpu" && name != "gl" && name != "auto")
-    throw InputError(command + ": --backend must be cpu, gl or auto, got '" + name + "'");
-  if (name == "cpu") return std::make_unique<CpuGradientBackend>();
-  try {
-    auto gl = std::make_unique<gpu::GlGradientBackend>();
-    renderer = gl->context().renderer();
-    return gl;
-  } catch (const gpu::GpuUnavailable& e) {
-    const std::string kWhat = "OpenGL 4.3 core is not available";
-    std::string why = e.what();
-    if (why.rfind(kWhat, 0) != 0) why = kWhat + " (" + why + ")";
-    if (name == "gl") throw InputError(command + ": --backend gl: " + why);
-    log::warning(command + ": --backend auto: " + why + "; using the cpu backend");
-    return std::make_unique<CpuGradientBackend>();
-  }
+  gpu::BackendChoice choice = gpu::chooseBackend(name, command);
+  if (!choice.fallback.empty())
+    log::warning(command + ": --backend auto: " + choice.fallback + "; using the cpu backend");
+  renderer = choice.glRenderer;
+  return std::move(choice.backend);
 }
 
 int cmdFit(int argc, char** argv) {
-  Args a(argc, argv, 2, {"--resume", "--no-hierarchy", "--no-align"},
-         {"-o",
-          "--lobes",
-          "--variates",
-          "--param",
-          "--smooth",
-          "--backend",
-          "--threads",
-          "--seed",
-          "--time-limit",
-          "--target-se",
-          "--report",
-          "--mu",
-          "--growth",
-          "--rounds",
-          "--joint-iterations",
-          "--lm-iterations",
-          "--replace-passes",
-          "--init",
-          "--passes",
-          "--fine-iterations",
-          "--band-texels",
-          "--checkpoint-seconds",
-          "--from",
-          "--finest-passes",
-          "--max-lobes",
-          "--max-variates",
-          "--rescue",
-          "--polish",
-          "--polish-iterations",
-          "--polish-stride",
-          "--lambda-max",
-          "--fine-lm-iterations"});
+  const Args a(argc, argv, 2, *findCommand("fit"));
   const std::string input = a.onlyPositional("INPUT");
   if (!a.has("-o")) throw InputError("fit: -o PROJECT is required");
   const std::string output = a.get("-o");
   std::string glRenderer;
-  const std::unique_ptr<GradientBackend> backendOwner =
+  std::unique_ptr<GradientBackend> backendOwner =
       makeBackend("fit", a.get("--backend", "cpu"), glRenderer);
-  GradientBackend& backend = *backendOwner;
 
   FitSettings s;
   s.lobes = int(a.integer("--lobes", 8, 1, 64));
@@ -419,111 +293,40 @@ int cmdFit(int argc, char** argv) {
   const auto source = io::openInput(input);
   for (const std::string& w : source->warnings()) log::warning(w);
   TexelStore finest = io::inputStore(*source);
-  const std::uint64_t signature = source->signature();
   const auto [lo, hi] = finest.valueRange();
   const double inputMax = std::max(std::abs(double(lo)), std::abs(double(hi)));
-  Pyramid pyramid = Pyramid::build(std::move(finest));
+  const Pyramid pyramid = Pyramid::build(std::move(finest));
+
+  FitJobSpec spec;
+  spec.input = input;
+  spec.inputSignature = source->signature();
+  spec.settings = s;
+  spec.hierarchy = h;
+  spec.threads = usedThreads;
+  spec.output = output;
+  spec.checkpointPath = output + ".checkpoint";
+  spec.checkpointSeconds = a.number("--checkpoint-seconds", 60.0);
+  spec.resume = a.has("--resume");
+  spec.from = a.get("--from", "");
+  spec.timeLimit = timeLimit;
+  spec.targetSe = targetSe;
   // --target-se without --lobes: J, Np and the parameterization come from trial
-  // fits of a sample of the finest level (fit/ModelSelection.h).
-  std::optional<ModelChoice> choice;
-  if (targetSe > 0 && !a.has("--lobes") && !a.has("--from") && !gGrowth.active) {
-    SelectionLimits limits;
-    limits.maxLobes = int(a.integer("--max-lobes", limits.maxLobes, 1, 64));
-    limits.maxVariates = int(a.integer("--max-variates", limits.maxVariates, 1, 8));
-    choice = chooseModel(pyramid.finest(), targetSe, s, limits, backend, inputMax);
-    s = choice->settings;
-    for (const SelectionTrial& t : choice->trials)
-      std::printf("trial J = %d, Np = %d, %s: SE %.4f%% (%.1f s)%s\n", t.lobes, t.variates,
-                  toString(t.parameterization).c_str(), t.seRatioPercent, t.seconds,
-                  t.meets ? "  meets" : "");
-    std::fflush(stdout);
-    if (!choice->meetsTarget) {
-      // Say so before spending the fit's time: nothing within the limits will do.
-      if (a.has("--report"))
-        writeJson(a.get("--report"),
-                  {{"model_selection", selectionReport(*choice, targetSe)}, {"target_met", false}});
-      std::fprintf(stderr,
-                   "lobe: fit: the target SE ratio of %g%% cannot be met within --max-lobes %d "
-                   "and --max-variates %d: the best trial reached %.4f%% (J = %d, Np = %d), and "
-                   "about %.3g%% is expected at J = %d; nothing was fitted\n",
-                   targetSe, limits.maxLobes, limits.maxVariates, choice->trialSeRatioPercent,
-                   s.lobes, s.variates, choice->projectedSeRatioPercent, limits.maxLobes);
-      return 1;
-    }
-    std::printf("chose J = %d, Np = %d, %s\n", s.lobes, s.variates,
-                toString(s.parameterization).c_str());
-    std::fflush(stdout);
-    gGrowth.selection = selectionReport(*choice, targetSe);
-    gGrowth.maxLobes = limits.maxLobes;
+  // fits of a sample of the finest level (fit/ModelSelection.h), then J grows.
+  spec.chooseModel = targetSe > 0 && !a.has("--lobes") && !a.has("--from");
+  if (spec.chooseModel) {
+    spec.limits.maxLobes = int(a.integer("--max-lobes", spec.limits.maxLobes, 1, 64));
+    spec.limits.maxVariates = int(a.integer("--max-variates", spec.limits.maxVariates, 1, 8));
   }
-  const bool growOnMiss = choice.has_value() || gGrowth.active;
-  HierarchicalFitter fitter(pyramid, s, h, backend, inputMax);
+  FitJob job(
+      pyramid, inputMax,
+      [&] {
+        return FitBackend{std::move(backendOwner), glRenderer};
+      },
+      spec);
 
-  // A checkpoint only continues the same fit of the same data.
-  json settingsJson = {{"lobes", s.lobes},
-                       {"variates", s.variates},
-                       {"parameterization", toString(s.parameterization)},
-                       {"seed", s.seed},
-                       {"mu", mu},
-                       {"growth", growth},
-                       {"rounds", s.maxRounds},
-                       {"joint_iterations", s.jointIterations},
-                       {"lm_iterations", s.lmIterations},
-                       {"replace_passes", s.replacementPasses},
-                       {"init", init}};
-  const json identity = {{"input_signature", hex64(signature)},
-                         {"settings", settingsJson},
-                         {"hierarchy", h.toJson()},
-                         {"from", a.get("--from", "")},
-                         {"version", LOBE_VERSION}};
-  const std::string checkpointPath = output + ".checkpoint";
-  HierarchyState state;
-  if (a.has("--resume")) {
-    if (!std::filesystem::exists(checkpointPath))
-      throw InputError(checkpointPath + ": no checkpoint to resume from");
-    state = readCheckpoint(checkpointPath, identity);
-    std::fprintf(stderr, "lobe: resuming at level %d, pass %d, band %d (%.1f s fitted)\n",
-                 state.level + 1, state.pass + 1, state.band, state.seconds);
-  }
-
-  if (a.has("--from")) {
-    // Incremental J: start every level from an earlier fit with fewer lobes.
-    if (a.has("--resume")) throw InputError("fit: --from and --resume exclude each other");
-    if (!h.enabled) throw InputError("fit: --from needs the hierarchy (drop --no-hierarchy)");
-    const std::string from = a.get("--from");
-    const Project old = loadProject(from);
-    if (old.settings.variates != s.variates || old.settings.lobes >= s.lobes)
-      throw InputError(from + ": has J=" + std::to_string(old.settings.lobes) + ", Np=" +
-                       std::to_string(old.settings.variates) + "; --from needs the same Np and " +
-                       "fewer lobes than --lobes " + std::to_string(s.lobes));
-    if (int(old.levels.size()) + 1 != fitter.levelCount())
-      throw InputError(from + ": has " + std::to_string(old.levels.size() + 1) +
-                       " levels, the input's pyramid has " + std::to_string(fitter.levelCount()));
-    for (int i = 0; i + 1 < fitter.levelCount(); ++i)
-      if (old.levels[std::size_t(i)].width != fitter.store(i).width() ||
-          old.levels[std::size_t(i)].height != fitter.store(i).height())
-        throw InputError(from + ": level " + std::to_string(i) + " does not match the input");
-    for (const ProjectLevel& l : old.levels) state.seed.push_back(l.params);
-    state.seed.push_back(old.params);
-    state.seedLobes = old.settings.lobes;
-  }
-
-  json trace = json::array();
   Progress progress;
-  // Set by the progress callback (which may run on the fitter's heartbeat thread).
-  std::atomic<bool> hitTimeLimit{false}, reachedTarget{false};
-  double lastSe = 100.0, lastTrace = -1.0;
-  HierarchicalFitter::Control ctl;
-  ctl.progress = [&](const HierarchyEvent& e) {
-    if (e.seconds - lastTrace >= 0.25 || trace.empty()) {
-      trace.push_back({{"t", gGrowth.secondsBefore + e.seconds},
-                       {"se_ratio_percent", e.seRatioPercent},
-                       {"E", e.E},
-                       {"level", e.level},
-                       {"pass", e.pass}});
-      lastTrace = e.seconds;
-    }
-    lastSe = e.seRatioPercent;
+  FitJobEvents events;
+  events.progress = [&](const HierarchyEvent& e) {
     FitStatus fs;
     fs.stage = e.stage;
     fs.texelsDone = e.texelsDone;
@@ -531,92 +334,65 @@ int cmdFit(int argc, char** argv) {
     fs.seconds = e.seconds;
     fs.seRatioPercent = e.seRatioPercent;
     progress.update(fs);
-    if (timeLimit > 0 && gGrowth.secondsBefore + e.seconds >= timeLimit) hitTimeLimit = true;
-    // The target is judged on the finest level only.
-    if (targetSe > 0 && e.level + 1 == e.levelCount && e.pass > 0 && e.seRatioPercent <= targetSe)
-      reachedTarget = true;
   };
-  ctl.cancelled = [&] { return hitTimeLimit || reachedTarget; };
-  ctl.checkpoint = [&](const HierarchyState& st) { writeCheckpoint(checkpointPath, st, identity); };
-  ctl.checkpointSeconds = a.number("--checkpoint-seconds", 60.0);
-  state = fitter.run(ctl, std::move(state));
+  events.say = [](const std::string& line) {
+    std::printf("%s\n", line.c_str());
+    std::fflush(stdout);
+  };
+  events.resumed = [](const HierarchyState& st) {
+    std::fprintf(stderr, "lobe: resuming at level %d, pass %d, band %d (%.1f s fitted)\n",
+                 st.level + 1, st.pass + 1, st.band, st.seconds);
+  };
+  events.roundDone = [&](const Project& project, const HierarchyState& st) {
+    progress.finish();
+    const json& report = project.report;
+    if (a.has("--report")) writeJson(a.get("--report"), report);
+    std::printf("SE ratio %.4f%%  PSNR %.2f dB  compression %.1f:1  %.1f s\n",
+                report["se_ratio_percent"].get<double>(), report["psnr_db"].get<double>(),
+                report["compression_ratio"].get<double>(), st.seconds);
+  };
+  const FitJobResult r = job.run(events);
   progress.finish();
 
-  const bool finestReached = state.level + 1 == fitter.levelCount() && !state.params.empty() &&
-                             state.params.size() == std::size_t(fitter.levelCount());
-  if (!state.done) {
-    writeCheckpoint(checkpointPath, state, identity);
-    if (!finestReached) {
+  const FitSettings& fitted = job.spec().settings;
+  switch (r.end) {
+    case FitJobEnd::Unreachable:
+      if (a.has("--report")) writeJson(a.get("--report"), r.report);
+      std::fprintf(stderr,
+                   "lobe: fit: the target SE ratio of %g%% cannot be met within --max-lobes %d "
+                   "and --max-variates %d: the best trial reached %.4f%% (J = %d, Np = %d), and "
+                   "about %.3g%% is expected at J = %d; nothing was fitted\n",
+                   targetSe, spec.limits.maxLobes, spec.limits.maxVariates,
+                   r.choice->trialSeRatioPercent, fitted.lobes, fitted.variates,
+                   r.choice->projectedSeRatioPercent, spec.limits.maxLobes);
+      return 1;
+    case FitJobEnd::Stopped:
       std::fprintf(stderr,
                    "lobe: fit: stopped %s at level %d of %d (SE %.4f%%); no project written, "
                    "continue with --resume (checkpoint %s)\n",
-                   hitTimeLimit ? "at the time limit" : "early", state.level + 1,
-                   fitter.levelCount(), lastSe, checkpointPath.c_str());
+                   r.timeLimitHit ? "at the time limit" : "early", r.state.level + 1, r.levelCount,
+                   r.lastSeRatioPercent, spec.checkpointPath.c_str());
       return 1;
-    }
-  }
-
-  FitRunInfo run;
-  run.input = input;
-  run.settings = s;
-  run.hierarchy = h;
-  run.trace = trace;
-  run.secondsBefore = gGrowth.secondsBefore;
-  run.glRenderer = glRenderer;
-  run.threads = usedThreads;
-  Project project = assembleProject(fitter, state, run, backend, inputMax);
-  json& report = project.report;
-  if (growOnMiss) {
-    report["model_selection"] = gGrowth.selection;
-    report["model_selection"]["rounds"] = gGrowth.rounds;
-  }
-  if (targetSe > 0) report["target_met"] = report["se_ratio_percent"].get<double>() <= targetSe;
-  if (state.abnormal > 0)
-    log::info("fit: " + std::to_string(state.abnormal) +
-              " L-BFGS-B solves ended abnormally (no decrease along the search direction); "
-              "each kept its best point");
-  report["stopped"] = hitTimeLimit ? "time-limit" : reachedTarget ? "target-se" : "converged";
-  saveProject(output, project);
-  if (state.done) std::filesystem::remove(checkpointPath);
-  if (a.has("--report")) writeJson(a.get("--report"), report);
-  std::printf("SE ratio %.4f%%  PSNR %.2f dB  compression %.1f:1  %.1f s\n",
-              report["se_ratio_percent"].get<double>(), report["psnr_db"].get<double>(),
-              report["compression_ratio"].get<double>(), state.seconds);
-  if (hitTimeLimit) {
-    std::fprintf(stderr, "lobe: fit: stopped at the time limit of %g s (SE %.4f%%)\n", timeLimit,
-                 lastSe);
-    return 1;
-  }
-  if (growOnMiss && !report["target_met"].get<bool>() && s.lobes < gGrowth.maxLobes && h.enabled &&
-      !hitTimeLimit) {
-    const int next = std::min(gGrowth.maxLobes, std::max(s.lobes + 1, (s.lobes * 3 + 1) / 2));
-    std::printf("SE %.4f%% misses the target of %g%% with J = %d: growing to J = %d\n",
-                report["se_ratio_percent"].get<double>(), targetSe, s.lobes, next);
-    std::fflush(stdout);
-    gGrowth.active = true;
-    gGrowth.secondsBefore += state.seconds;
-    gGrowth.rounds.push_back({{"lobes", s.lobes},
-                              {"se_ratio_percent", report["se_ratio_percent"]},
-                              {"seconds", state.seconds}});
-    std::vector<std::string> args = growthArguments(argc, argv, output, s, next);
-    std::vector<char*> ptrs;
-    for (std::string& arg : args) ptrs.push_back(arg.data());
-    ptrs.push_back(nullptr);
-    return cmdFit(int(args.size()), ptrs.data());
-  }
-  if (targetSe > 0 && !report["target_met"].get<bool>()) {
-    std::fprintf(stderr,
-                 "lobe: fit: the target SE ratio of %g%% was not met: %.4f%% with J = %d, Np = %d, "
-                 "%s (limits: --max-lobes, --max-variates); the project was saved\n",
-                 targetSe, report["se_ratio_percent"].get<double>(), s.lobes, s.variates,
-                 toString(s.parameterization).c_str());
-    return 1;
+    case FitJobEnd::TimeLimit:
+      std::fprintf(stderr, "lobe: fit: stopped at the time limit of %g s (SE %.4f%%)\n", timeLimit,
+                   r.lastSeRatioPercent);
+      return 1;
+    case FitJobEnd::TargetMissed:
+      std::fprintf(stderr,
+                   "lobe: fit: the target SE ratio of %g%% was not met: %.4f%% with J = %d, Np = "
+                   "%d, %s (limits: --max-lobes, --max-variates); the project was saved\n",
+                   targetSe, r.report["se_ratio_percent"].get<double>(), fitted.lobes,
+                   fitted.variates, toString(fitted.parameterization).c_str());
+      return 1;
+    case FitJobEnd::Converged:
+    case FitJobEnd::TargetReached:
+      break;
   }
   return 0;
 }
 
 int cmdEval(int argc, char** argv) {
-  Args a(argc, argv, 2, {"--json"}, {"--against", "--baseline", "--bytes", "--backend"});
+  const Args a(argc, argv, 2, *findCommand("eval"));
   const std::string path = a.onlyPositional("PROJECT");
   const Project project = loadProject(path);
   const std::string input = a.get("--against", project.input);
@@ -749,11 +525,20 @@ int cmdEval(int argc, char** argv) {
   return 0;
 }
 
+// `lobe completion bash`: the completion script, from the same option table.
+int cmdCompletion(int argc, char** argv) {
+  const Args a(argc, argv, 2, *findCommand("completion"), "completion: ");
+  if (a.onlyPositional("shell (bash)") != "bash")
+    throw InputError("completion: only bash is supported, got '" + a.positional()[0] + "'");
+  std::fputs(bashCompletion().c_str(), stdout);
+  return 0;
+}
+
 }  // namespace
 
 int run(int argc, char** argv) {
   if (argc < 2) {
-    std::fputs(kUsage, stderr);
+    std::fputs(overviewHelp().c_str(), stderr);
     return 2;
   }
   const std::string cmd = argv[1];
@@ -766,8 +551,9 @@ int run(int argc, char** argv) {
     if (cmd == "report") return cmdReport(argc, argv);
     if (cmd == "render") return cmdRender(argc, argv);
     if (cmd == "export") return cmdExport(argc, argv);
+    if (cmd == "completion") return cmdCompletion(argc, argv);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
-      std::fputs(kUsage, stdout);
+      std::fputs(overviewHelp().c_str(), stdout);
       return 0;
     }
     if (cmd == "--version") {
@@ -775,6 +561,9 @@ int run(int argc, char** argv) {
       return 0;
     }
     throw InputError("unknown command '" + cmd + "' (try lobe --help)");
+  } catch (const HelpRequested& help) {
+    std::fputs(help.text.c_str(), stdout);
+    return 0;
   } catch (const InputError& e) {
     std::fprintf(stderr, "lobe: %s\n", e.what());
     return 2;

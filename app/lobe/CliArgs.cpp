@@ -25,28 +25,36 @@ bool isOption(const std::string& a, OptionSyntax syntax) {
   return false;
 }
 
-bool contains(const std::vector<std::string>& list, const std::string& s) {
-  return std::find(list.begin(), list.end(), s) != list.end();
+const OptionSpec* findOption(const CommandSpec& spec, const std::string& name) {
+  for (const OptionSpec& o : spec.options)
+    if (o.name == name) return &o;
+  return nullptr;
 }
 
 }  // namespace
 
-Args::Args(int argc, char** argv, int first, const std::vector<std::string>& flags,
-           const std::vector<std::string>& valued, std::string command, OptionSyntax syntax,
+Args::Args(int argc, char** argv, int first, const CommandSpec& spec, std::string prefix,
            const ValueCheck& check)
-    : command_(std::move(command)) {
+    : command_(std::move(prefix)) {
   for (int i = first; i < argc; ++i) {
     const std::string a = argv[i];
-    if (!isOption(a, syntax)) {
+    if (a == "--help" || a == "-h") throw HelpRequested{commandHelp(spec)};
+  }
+  for (int i = first; i < argc; ++i) {
+    const std::string a = argv[i];
+    const OptionSpec* option = isOption(a, spec.syntax) ? findOption(spec, a) : nullptr;
+    if (!isOption(a, spec.syntax)) {
       positional_.push_back(a);
-    } else if (contains(flags, a)) {
+    } else if (option && option->value.empty()) {
       options_[a] = "";
-    } else if (contains(valued, a)) {
+    } else if (option) {
       if (i + 1 >= argc) throw InputError(command_ + "option " + a + " needs a value");
       options_[a] = argv[++i];
       if (check) check(a, options_[a]);
     } else {
-      throw InputError(command_ + "unknown option " + a);
+      const std::string near = closestOption(spec, a);
+      throw InputError(command_ + "unknown option " + a +
+                       (near.empty() ? "" : " (did you mean " + near + "?)"));
     }
   }
 }

@@ -9,15 +9,15 @@
 #include <string>
 #include <vector>
 
+#include "CommandSpec.h"
 #include "lobe/btf/Sampling.h"
 
 namespace lobe::cli {
 
-// Which words are options; every other word is positional (a negative number, "-").
-enum class OptionSyntax {
-  LongOrShort,  // "--name", or "-x" with x not a digit (sample, info, slice, fit, eval)
-  NotDigit,     // "-name" whose second character is not a digit (render)
-  AnyDash,      // any "-name" of two or more characters (report)
+// `lobe CMD --help` (or -h) anywhere among the arguments: the command's help, which
+// run() prints to stdout with exit code 0.
+struct HelpRequested {
+  std::string text;
 };
 
 // Options and positional arguments of one subcommand, read once.
@@ -27,11 +27,12 @@ class Args {
   // command-line order, before the options after it are looked at.
   using ValueCheck = std::function<void(const std::string& option, const std::string& value)>;
 
-  // Reads argv[first, argc): `flags` take no value, `valued` take the next word.
-  // Every message starts with `command` ("render: ", or "" for none).
-  Args(int argc, char** argv, int first, const std::vector<std::string>& flags,
-       const std::vector<std::string>& valued, std::string command = "",
-       OptionSyntax syntax = OptionSyntax::LongOrShort, const ValueCheck& check = {});
+  // Reads argv[first, argc) by the options of `spec`: those without a value are flags,
+  // the others take the next word. Every message starts with `prefix` ("render: ", or
+  // "" for none); an unknown option's names the nearest valid one. Throws
+  // HelpRequested for --help or -h.
+  Args(int argc, char** argv, int first, const CommandSpec& spec, std::string prefix = "",
+       const ValueCheck& check = {});
 
   bool has(const std::string& k) const { return options_.count(k) > 0; }
   std::string get(const std::string& k, const std::string& def = "") const;

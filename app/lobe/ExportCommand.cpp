@@ -20,7 +20,7 @@
 namespace lobe::cli {
 
 int cmdExport(int argc, char** argv) {
-  Args a(argc, argv, 2, {"--json"}, {"--preset", "--scene", "-o", "--input"}, "export: ");
+  const Args a(argc, argv, 2, *findCommand("export"), "export: ");
   const std::string path = a.onlyPositional("PROJECT");
   if (!a.has("--preset"))
     throw InputError("export: --preset exr|gltf|unity|unreal|godot is required");

@@ -4,7 +4,7 @@
 //
 // A texture-space slice (rho for one light and view over the whole texture, the
 // fitted counterpart of `lobe slice`) or a scene rendered offscreen, written as
-// .exr (linear) or .png (sRGB). Section 6.3 of the paper; gpu/Renderer.h.
+// .exr (linear) or .png (sRGB). Section 6.3 of the paper; gpu/MaterialRenderer.h.
 //
 // Scene files (JSON; every key optional, unknown keys are errors):
 //   mesh     "sphere" | "plane" | "cloth"                        (sphere)
@@ -46,13 +46,9 @@
 #include "lobe/btf/Sampling.h"
 #include "lobe/gpu/Camera.h"
 #include "lobe/gpu/GlContext.h"
-#include "lobe/gpu/GlMesh.h"
+#include "lobe/gpu/MaterialRenderer.h"
 #include "lobe/gpu/Mesh.h"
-#include "lobe/gpu/OffscreenTarget.h"
 #include "lobe/gpu/ParameterMips.h"
-#include "lobe/gpu/ParameterTextures.h"
-#include "lobe/gpu/RawBtfTextures.h"
-#include "lobe/gpu/Renderer.h"
 #include "lobe/gpu/SliceReference.h"
 #include "lobe/io/ImageFile.h"
 #include "lobe/io/Input.h"
@@ -172,8 +168,8 @@ class SceneReader {
     if (j.contains("lights")) {
       const json& ls = j["lights"];
       if (!ls.is_array()) fail("lights", "expected a list of lights");
-      if (ls.size() > std::size_t(Renderer::kMaxLights))
-        fail("lights", "at most " + std::to_string(Renderer::kMaxLights) + " lights");
+      if (ls.size() > std::size_t(kMaxDirectionalLights))
+        fail("lights", "at most " + std::to_string(kMaxDirectionalLights) + " lights");
       for (std::size_t i = 0; i < ls.size(); ++i) s.lights.push_back(light(ls[i], i));
     } else {
       s.lights = {angledLight(45, 30, Eigen::Vector3f::Constant(1.0f)),
@@ -273,10 +269,7 @@ void writeOutput(const std::string& path, int width, int height, const std::vect
 
 int cmdRender(int argc, char** argv) {
   // Every render option takes a value.
-  const Args a(
-      argc, argv, 2, {},
-      {"-o", "--light", "--view", "--scene", "--backend", "--mode", "--level", "--size", "--input"},
-      "render: ", OptionSyntax::NotDigit);
+  const Args a(argc, argv, 2, *findCommand("render"), "render: ");
   const std::string projectPath = a.onlyPositional("PROJECT");
   const bool slice = a.has("--light") || a.has("--view");
   if (slice == a.has("--scene") || (slice && !(a.has("--light") && a.has("--view"))))
@@ -348,9 +341,9 @@ int cmdRender(int argc, char** argv) {
     return 0;
   }
 
-  std::unique_ptr<GlContext> context;
+  std::unique_ptr<MaterialRenderer> renderer;
   try {
-    context = GlContext::createHeadless();
+    renderer = MaterialRenderer::headless();
   } catch (const GpuUnavailable& e) {
     // Only a slice the user did not ask the GPU for has a CPU path to fall back on.
     if (!slice || a.has("--backend") || mode == RenderMode::RawData) throw;
@@ -359,26 +352,23 @@ int cmdRender(int argc, char** argv) {
     writeOutput(output, width, height, reference.render(width, height, light.w, view.w, options));
     return 0;
   }
-  std::unique_ptr<ParameterTextures> parameters;
-  std::unique_ptr<RawBtfTextures> raw;
   std::unique_ptr<io::BtfSource> source;
   if (mode == RenderMode::RawData) {
     source = openRawInput(a.get("--input", project.input), project, projectPath);
-    raw = std::make_unique<RawBtfTextures>(*context, *source);
+    renderer->setMeasured(*source);
   } else {
-    parameters = std::make_unique<ParameterTextures>(*context, mips);
+    renderer->setParameters(&mips);
   }
-  Renderer renderer(*context, parameters.get(), raw.get());
-  const OffscreenTarget target(*context, width, height);
+  std::vector<float> rgb;
   if (slice) {
-    renderer.renderSlice(target, light.w.cast<float>(), view.w.cast<float>(), options);
+    rgb =
+        renderer->renderSlice(width, height, light.w.cast<float>(), view.w.cast<float>(), options);
   } else {
-    const Mesh mesh = meshNamed(scene->mesh);
-    const GlMesh glMesh(*context, mesh);
-    Camera camera = scene->camera ? *scene->camera : SceneReader::defaultCamera(scene->mesh);
-    renderer.renderScene(target, glMesh, camera, scene->lights, options, scene->tiling);
+    renderer->setMesh(meshNamed(scene->mesh));
+    const Camera camera = scene->camera ? *scene->camera : SceneReader::defaultCamera(scene->mesh);
+    rgb = renderer->renderScene(width, height, camera, scene->lights, options, scene->tiling);
   }
-  writeOutput(output, width, height, target.readRgb());
+  writeOutput(output, width, height, rgb);
   return 0;
 }
 

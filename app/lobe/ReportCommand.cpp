@@ -42,9 +42,8 @@ int imageSize(const std::string& option, const std::string& value) {
 
 int cmdReport(int argc, char** argv) {
   // A bad size is reported where it stands on the command line.
-  const Args a(argc, argv, 2, {}, {"-o", "--title", "--labels", "--width", "--height"},
-               "report: ", OptionSyntax::AnyDash,
-               [](const std::string& option, const std::string& value) {
+  const Args a(argc, argv, 2, *findCommand("report"),
+               "report: ", [](const std::string& option, const std::string& value) {
                  if (option == "--width" || option == "--height") imageSize(option, value);
                });
   const std::vector<std::string>& files = a.positional();

@@ -1,5 +1,7 @@
 #include "lobe/gpu/GlGradientBackend.h"
 
+#include "GlGradientEngine.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -129,17 +131,17 @@ void checkLayout(const ParameterLayout& L) {
 
 }  // namespace
 
-GlGradientBackend::GlGradientBackend(GlContext& context, GlGradientLimits limits)
+GlGradientEngine::GlGradientEngine(GlContext& context, GlGradientLimits limits)
     : context_(context), limits_(limits) {
   queryLimits();
 }
 
-GlGradientBackend::GlGradientBackend(GlGradientLimits limits)
+GlGradientEngine::GlGradientEngine(GlGradientLimits limits)
     : owned_(GlContext::createHeadless()), context_(*owned_), limits_(limits) {
   queryLimits();
 }
 
-void GlGradientBackend::queryLimits() {
+void GlGradientEngine::queryLimits() {
   context_.makeCurrent();  // throws GpuError off the owner thread
   if (limits_.itemsPerDispatch < 1 || limits_.pageBytes < 1 || limits_.threadsPerItem < 0)
     throw std::invalid_argument("GlGradientBackend: limits must be positive");
@@ -161,7 +163,7 @@ void GlGradientBackend::queryLimits() {
 // its owner thread: made current here, since another context may have been made
 // current since (a nested fit's). Destroying the backend on another thread is a
 // contract violation; the names are then leaked rather than deleted without a context.
-GlGradientBackend::~GlGradientBackend() {
+GlGradientEngine::~GlGradientEngine() {
   if (context_.isOwner()) {
     try {
       context_.makeCurrent();
@@ -183,7 +185,7 @@ GlGradientBackend::~GlGradientBackend() {
                                std::move(programs_)});
 }
 
-void GlGradientBackend::bind(const Btf& btf) {
+void GlGradientEngine::bind(const Btf& btf) {
   context_.makeCurrent();  // throws GpuError off the owner thread
   const int K = btf.pairCount();
   const Sampling& S = btf.sampling();
@@ -231,14 +233,14 @@ void GlGradientBackend::bind(const Btf& btf) {
   checkGlError("GlGradientBackend::bind");
 }
 
-int GlGradientBackend::pageOf(int texel) const {
+int GlGradientEngine::pageOf(int texel) const {
   if (texel < 0 || texel >= texelCount_)
     throw std::out_of_range("GlGradientBackend: texel " + std::to_string(texel) +
                             " is not in the bound BTF of " + std::to_string(texelCount_));
   return texel / texelsPerPage_;
 }
 
-const GlGradientBackend::Program& GlGradientBackend::program(const ParameterLayout& L, int kind) {
+const GlGradientEngine::Program& GlGradientEngine::program(const ParameterLayout& L, int kind) {
   const auto key = std::make_tuple(L.J, L.Np, kind);
   if (auto it = programs_.find(key); it != programs_.end()) return it->second;
 
@@ -296,7 +298,7 @@ const GlGradientBackend::Program& GlGradientBackend::program(const ParameterLayo
   return programs_.emplace(key, std::move(p)).first->second;
 }
 
-int GlGradientBackend::dispatchSize(const ParameterLayout& L, int resultDoubles) const {
+int GlGradientEngine::dispatchSize(const ParameterLayout& L, int resultDoubles) const {
   // Each of the per-dispatch buffers is bound whole, so each must fit one SSBO block.
   const std::size_t paramBytes = std::size_t(ParamRecord(L).stride) * sizeof(GlCentre);
   const std::size_t resultBytes = std::size_t(resultDoubles) * sizeof(double);
@@ -306,15 +308,15 @@ int GlGradientBackend::dispatchSize(const ParameterLayout& L, int resultDoubles)
   return int(std::max<std::size_t>(n, 1));
 }
 
-void GlGradientBackend::growBuffer(GlBuffer& buffer, std::size_t& capacity, std::size_t bytes,
-                                   GLenum usage) {
+void GlGradientEngine::growBuffer(GlBuffer& buffer, std::size_t& capacity, std::size_t bytes,
+                                  GLenum usage) {
   if (buffer && bytes <= capacity) return;
   capacity = std::max(bytes, capacity + capacity / 2);
   buffer = createBuffer(GLsizeiptr(capacity), nullptr, usage);
 }
 
-void GlGradientBackend::run(const Program& prog, const ParameterLayout& L, const Batch& batch,
-                            int rowDoubles, std::vector<double>& rows) {
+void GlGradientEngine::run(const Program& prog, const ParameterLayout& L, const Batch& batch,
+                           int rowDoubles, std::vector<double>& rows) {
   const int n = int(batch.x.size());
   const ParamRecord record(L);
   // Unpack as the model reads it: xiHat = xi / max(|xi|, kCentreNormMin), in double
@@ -378,8 +380,8 @@ void GlGradientBackend::run(const Program& prog, const ParameterLayout& L, const
   checkGlError("GlGradientBackend dispatch");
 }
 
-void GlGradientBackend::evaluate(const ParameterLayout& L, std::span<const EvalItem> items,
-                                 BlockMask mask) {
+void GlGradientEngine::evaluate(const ParameterLayout& L, std::span<const EvalItem> items,
+                                BlockMask mask) {
   context_.makeCurrent();  // throws GpuError off the owner thread
   checkLayout(L);
   if (items.empty()) return;
@@ -436,7 +438,7 @@ void GlGradientBackend::evaluate(const ParameterLayout& L, std::span<const EvalI
   }
 }
 
-void GlGradientBackend::muSystems(const ParameterLayout& L, std::span<const MuSystemItem> items) {
+void GlGradientEngine::muSystems(const ParameterLayout& L, std::span<const MuSystemItem> items) {
   context_.makeCurrent();  // throws GpuError off the owner thread
   checkLayout(L);
   if (items.empty()) return;
@@ -473,6 +475,37 @@ void GlGradientBackend::muSystems(const ParameterLayout& L, std::span<const MuSy
       }
     }
   }
+}
+
+// ---- GlGradientBackend: the GL-free face of the engine ----
+
+GlGradientBackend::GlGradientBackend(GlContext& context, GlGradientLimits limits)
+    : engine_(std::make_unique<GlGradientEngine>(context, limits)) {}
+GlGradientBackend::GlGradientBackend(GlGradientLimits limits)
+    : engine_(std::make_unique<GlGradientEngine>(limits)) {}
+GlGradientBackend::~GlGradientBackend() = default;
+void GlGradientBackend::bind(const Btf& btf) {
+  engine_->bind(btf);
+}
+void GlGradientBackend::evaluate(const ParameterLayout& layout, std::span<const EvalItem> items,
+                                 BlockMask gradientBlocks) {
+  engine_->evaluate(layout, items, gradientBlocks);
+}
+void GlGradientBackend::muSystems(const ParameterLayout& layout,
+                                  std::span<const MuSystemItem> items) {
+  engine_->muSystems(layout, items);
+}
+const GlContext& GlGradientBackend::context() const {
+  return engine_->context();
+}
+int GlGradientBackend::pageCount() const {
+  return engine_->pageCount();
+}
+int GlGradientBackend::programCount() const {
+  return engine_->programCount();
+}
+int GlGradientBackend::threadsPerItem() const {
+  return engine_->threadsPerItem();
 }
 
 }  // namespace lobe::gpu

@@ -1,4 +1,4 @@
-#include "lobe/gpu/GlMesh.h"
+#include "GlMesh.h"
 
 #include <cstddef>
 

@@ -1,4 +1,4 @@
-#include "lobe/gpu/GlObjects.h"
+#include "GlObjects.h"
 
 namespace lobe::gpu {
 

@@ -1,4 +1,4 @@
-#include "lobe/gpu/GlProgram.h"
+#include "GlProgram.h"
 
 #include <algorithm>
 #include <cstring>

@@ -1,4 +1,4 @@
-#include "lobe/gpu/OffscreenTarget.h"
+#include "OffscreenTarget.h"
 
 #include <string>
 

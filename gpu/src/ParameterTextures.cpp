@@ -1,4 +1,4 @@
-#include "lobe/gpu/ParameterTextures.h"
+#include "ParameterTextures.h"
 
 #include <Imath/half.h>
 

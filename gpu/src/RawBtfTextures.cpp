@@ -1,4 +1,4 @@
-#include "lobe/gpu/RawBtfTextures.h"
+#include "RawBtfTextures.h"
 
 #include <Imath/half.h>
 
@@ -64,7 +64,23 @@ int mipCountFor(int w, int h) {
 }  // namespace
 
 RawBtfTextures::RawBtfTextures(GlContext& context, const io::BtfSource& source, int maxPageLayers)
-    : width_(source.width()), height_(source.height()), sampling_(source.sampling()) {
+    : RawBtfTextures(
+          context, source.width(), source.height(), source.sampling(),
+          [&source](int k, float* rgb) { source.readPair(k, rgb); }, maxPageLayers) {}
+
+RawBtfTextures::RawBtfTextures(GlContext& context, const MeasuredData& data, int maxPageLayers)
+    : RawBtfTextures(
+          context, data.width, data.height, data.sampling,
+          [&data](int k, float* rgb) {
+            const std::size_t n = std::size_t(data.width) * std::size_t(data.height) * 3;
+            const Imath::half* src = data.rgb.data() + std::size_t(k) * n;
+            for (std::size_t i = 0; i < n; ++i) rgb[i] = float(src[i]);
+          },
+          maxPageLayers) {}
+
+RawBtfTextures::RawBtfTextures(GlContext& context, int width, int height, const Sampling& sampling,
+                               const PairReader& readPair, int maxPageLayers)
+    : width_(width), height_(height), sampling_(sampling) {
   context.checkCurrent();
   const int K = sampling_.pairCount();
   pageLayers_ = maxPageLayers > 0 ? std::min(maxPageLayers, context.maxArrayTextureLayers())
@@ -88,7 +104,7 @@ RawBtfTextures::RawBtfTextures(GlContext& context, const io::BtfSource& source, 
     checkGlError("raw BTF storage (too large for the GPU?)");
     glPixelStorei(GL_UNPACK_ALIGNMENT, 2);
     for (int layer = 0; layer < layers; ++layer) {
-      source.readPair(first + layer, rgb.data());
+      readPair(first + layer, rgb.data());
       for (std::size_t t = 0; t < texels; ++t) {
         for (int c = 0; c < 3; ++c)
           rgba[4 * t + std::size_t(c)] = Imath::half(rgb[3 * t + std::size_t(c)]);

@@ -3,7 +3,7 @@
 // render/ shaders. The shaders see them as #defines made here (renderDefines), so
 // no binding number is written twice.
 
-#include "lobe/gpu/GlProgram.h"
+#include "GlProgram.h"
 
 namespace lobe::gpu::render {
 

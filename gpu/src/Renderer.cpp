@@ -1,4 +1,4 @@
-#include "lobe/gpu/Renderer.h"
+#include "Renderer.h"
 
 #include <algorithm>
 #include <cstring>

@@ -4,7 +4,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "lobe/gpu/Renderer.h"
+#include "Renderer.h"
 
 namespace lobe::gpu::render {
 

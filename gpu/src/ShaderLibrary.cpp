@@ -94,14 +94,6 @@ struct Resolver {
   }
 };
 
-std::string exactDouble(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  std::string s = buf;
-  if (s.find_first_of(".eE") == std::string::npos) s += ".0";
-  return s;
-}
-
 }  // namespace
 
 std::string ResolvedShader::annotateLog(const std::string& log) const {
@@ -166,9 +158,7 @@ ResolvedShader ShaderLibrary::resolve(
 }
 
 std::vector<std::pair<std::string, std::string>> ShaderLibrary::modelDefines() {
-  return {{"LOBE_PSI_EPSILON", exactDouble(model::kPsiEpsilon)},
-          {"LOBE_EXPONENT_MAX", exactDouble(model::kExponentMax)},
-          {"LOBE_CENTRE_NORM_MIN", exactDouble(model::kCentreNormMin)}};
+  return model::shaderDefines();
 }
 
 }  // namespace lobe::gpu

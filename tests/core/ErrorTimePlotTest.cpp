@@ -2,6 +2,7 @@
 // figures, axes and ticks), the bad-input contract, and both writers checked on their output
 // (the SVG's elements and coordinates, the PNG's pixels along the curve).
 
+#include "TempDir.h"
 #include "lobe/metrics/ErrorTimePlot.h"
 
 #include <OpenImageIO/imageio.h>
@@ -99,23 +100,13 @@ std::vector<std::pair<double, double>> parsePoints(const std::string& points) {
   return xy;
 }
 
-class ErrorTimePlotFiles : public ::testing::Test {
+class ErrorTimePlotFiles : public lobe::testing::TempDirTest<> {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("lobe-plot-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string write(const std::string& name, const std::string& text) const {
     const std::string p = (dir_ / name).string();
     std::ofstream(p) << text;
     return p;
   }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  fs::path dir_;
 };
 
 TEST(ErrorTimePlot, RunFromAFitReportKeepsTheTraceAndFinalFigures) {

@@ -15,10 +15,13 @@
 #include <string>
 #include <vector>
 
+#include "TempDir.h"
 #include "lobe/btf/TexelStore.h"
 #include "lobe/fit/CpuGradientBackend.h"
 #include "lobe/fit/HierarchicalFitter.h"
+#include "lobe/io/StoreBuild.h"
 #include "lobe/model/SrbfReference.h"
+#include "lobe/project/Checkpoint.h"
 #include "lobe/synth/MaterialGenerator.h"
 #include "lobe/util/Error.h"
 
@@ -37,25 +40,12 @@ Sampling smallSampling() {
   return Sampling(d, d);
 }
 
-class Hierarchy : public ::testing::Test {
+class Hierarchy : public lobe::testing::TempDirTest<lobe::testing::OwnCache::Yes> {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("lobe-hier-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    ::setenv("LOBE_CACHE_DIR", dir_.c_str(), 1);
-  }
-  void TearDown() override {
-    ::unsetenv("LOBE_CACHE_DIR");
-    fs::remove_all(dir_);
-  }
   Pyramid pyramidOf(const Btf& btf) {
-    writeStore(btf, (dir_ / "finest.lbtf").string(), 77);
+    io::writeStore(btf, (dir_ / "finest.lbtf").string(), 77);
     return Pyramid::build(TexelStore::open((dir_ / "finest.lbtf").string()));
   }
-  fs::path dir_;
 };
 
 FitSettings quickSettings() {

@@ -12,6 +12,7 @@
 
 #include "lobe/btf/TexelStore.h"
 #include "lobe/fit/CpuGradientBackend.h"
+#include "lobe/io/StoreBuild.h"
 #include "lobe/synth/MaterialGenerator.h"
 #include "lobe/util/Error.h"
 
@@ -25,7 +26,7 @@ class ModelSelection : public ::testing::Test {
             ("lobe-selection-" + std::to_string(::getpid()) + ".lbtf");
     const Btf btf = synth::generate({"default", 4, 4, 1}, Sampling::ubo2003());
     for (float v : btf.data()) inputMax_ = std::max(inputMax_, double(std::abs(v)));
-    store_ = writeStore(btf, path_.string());
+    store_ = io::writeStore(btf, path_.string());
     base_.maxRounds = 1;
     base_.jointIterations = 40;
     base_.lmIterations = 5;

@@ -17,15 +17,15 @@
 #include <string>
 #include <vector>
 
+#include "OffscreenTarget.h"
+#include "ParameterTextures.h"
+#include "Renderer.h"
 #include "lobe/btf/Sampling.h"
 #include "lobe/export/ExportImporter.h"
 #include "lobe/export/Exporter.h"
 #include "lobe/gpu/ExportShaderSource.h"
 #include "lobe/gpu/GlContext.h"
-#include "lobe/gpu/OffscreenTarget.h"
 #include "lobe/gpu/ParameterMips.h"
-#include "lobe/gpu/ParameterTextures.h"
-#include "lobe/gpu/Renderer.h"
 #include "lobe/project/Project.h"
 
 namespace lobe::gpu {

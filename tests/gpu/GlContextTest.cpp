@@ -9,9 +9,9 @@
 #include <random>
 #include <vector>
 
+#include "GlObjects.h"
+#include "GlProgram.h"
 #include "lobe/gpu/GlContext.h"
-#include "lobe/gpu/GlObjects.h"
-#include "lobe/gpu/GlProgram.h"
 #include "lobe/gpu/ShaderLibrary.h"
 #include "lobe/model/SrbfReference.h"
 

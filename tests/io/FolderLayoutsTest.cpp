@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "TempDir.h"
 #include "lobe/btf/Btf.h"
 #include "lobe/io/FolderLayouts.h"
 #include "lobe/util/Error.h"
@@ -24,18 +25,7 @@ using lobe::Direction;
 using lobe::Sampling;
 using lobe::io::FolderLayout;
 
-class FolderLayouts : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("lobe-folders-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  fs::path dir_;
-};
+using FolderLayouts = lobe::testing::TempDirTest<>;
 
 // 5 x 3 texels (not square, so a transposed image fails), 3 lights x 2 views.
 // Light 2 sits at phi 359.6, which rounds to 360 and must be named pl000.

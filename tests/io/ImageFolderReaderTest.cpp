@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "TempDir.h"
 #include "lobe/btf/Btf.h"
 #include "lobe/io/BtfSource.h"
 #include "lobe/io/FolderLayouts.h"
@@ -35,21 +36,7 @@ using lobe::Sampling;
 using lobe::io::FolderLayout;
 using lobe::io::ImageName;
 
-class ImageFolderReader : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("lobe-imagefolder-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  std::string dir() const { return dir_.string(); }
-
-  fs::path dir_;
-};
+using ImageFolderReader = lobe::testing::TempDirTest<>;
 
 // 4 lights x 3 views, deliberately not in (theta, phi) order, with a light
 // at phi 359.6 that the writer names pl000: the reader's order must come from

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "TempDir.h"
 #include "lobe/btf/Btf.h"
 #include "lobe/io/NativeStore.h"
 #include "lobe/synth/MaterialGenerator.h"
@@ -27,20 +28,7 @@ using lobe::Direction;
 using lobe::Sampling;
 
 // A fresh folder per test, removed afterwards.
-class NativeStore : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("lobe-native-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
-  fs::path dir_;
-};
+using NativeStore = lobe::testing::TempDirTest<>;
 
 Sampling smallSampling(bool weights) {
   Sampling s({Direction::fromDegrees(0, 0), Direction::fromDegrees(30, 45),

@@ -16,10 +16,12 @@
 #include <string>
 #include <vector>
 
+#include "TempDir.h"
 #include "lobe/btf/Btf.h"
 #include "lobe/btf/TexelStore.h"
 #include "lobe/io/BtfSource.h"
 #include "lobe/io/Input.h"
+#include "lobe/io/StoreBuild.h"
 #include "lobe/util/Error.h"
 
 namespace {
@@ -30,21 +32,8 @@ using lobe::Direction;
 using lobe::Sampling;
 using lobe::TexelStore;
 
-class TexelStoreTest : public ::testing::Test {
+class TexelStoreTest : public lobe::testing::TempDirTest<lobe::testing::OwnCache::Yes> {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("lobe-store-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_ / "cache");
-    ::setenv("LOBE_CACHE_DIR", (dir_ / "cache").c_str(), 1);
-  }
-  void TearDown() override {
-    ::unsetenv("LOBE_CACHE_DIR");
-    fs::remove_all(dir_);
-  }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
   // Files in the test folder and the cache, so a leftover temporary shows.
   std::vector<std::string> files() const {
     std::vector<std::string> out;
@@ -52,7 +41,6 @@ class TexelStoreTest : public ::testing::Test {
       if (e.is_regular_file()) out.push_back(e.path().filename().string());
     return out;
   }
-  fs::path dir_;
 };
 
 // 7 x 5 texels (odd both ways, for the pyramid's edges), 4 lights x 3 views.
@@ -108,7 +96,7 @@ void expectHalfOf(const Btf& want, const TexelStore& got) {
 
 TEST_F(TexelStoreTest, WriteAndMapRoundTripsToHalf) {
   const Btf b = sampleBtf();
-  const TexelStore s = lobe::writeStore(b, path("b.lbtf"), 1234, 0);
+  const TexelStore s = lobe::io::writeStore(b, path("b.lbtf"), 1234, 0);
   expectHalfOf(b, s);
   EXPECT_EQ(s.sourceSignature(), 1234u);
   const TexelStore again = TexelStore::open(path("b.lbtf"));
@@ -135,7 +123,7 @@ TEST_F(TexelStoreTest, TransposeGivesTheSameStoreForEveryBatchSize) {
     PairSource src(b);
     lobe::StoreBuildOptions o;
     o.memoryBudgetBytes = budget + std::size_t(64) * b.texelCount() * 3 * 4;
-    const TexelStore s = lobe::buildStore(src, path("t.lbtf"), o);
+    const TexelStore s = lobe::io::buildStore(src, path("t.lbtf"), o);
     expectHalfOf(b, s);
     EXPECT_EQ(src.reads.load(), b.pairCount()) << "each image is decoded once";
   }
@@ -143,7 +131,7 @@ TEST_F(TexelStoreTest, TransposeGivesTheSameStoreForEveryBatchSize) {
   const auto rows = lobe::io::memorySource(b, "test-rows", 1);
   lobe::StoreBuildOptions tiny;
   tiny.memoryBudgetBytes = 1;
-  expectHalfOf(b, lobe::buildStore(*rows, path("r.lbtf"), tiny));
+  expectHalfOf(b, lobe::io::buildStore(*rows, path("r.lbtf"), tiny));
 }
 
 TEST_F(TexelStoreTest, CancelledOrBadBuildLeavesNoFile) {
@@ -153,14 +141,14 @@ TEST_F(TexelStoreTest, CancelledOrBadBuildLeavesNoFile) {
   o.memoryBudgetBytes = 1;  // many batches, so cancelling midway is possible
   int calls = 0;
   o.progress = [&](std::size_t, std::size_t) { return ++calls < 3; };
-  EXPECT_THROW(lobe::buildStore(src, path("c.lbtf"), o), lobe::WorkError);
+  EXPECT_THROW(lobe::io::buildStore(src, path("c.lbtf"), o), lobe::WorkError);
   EXPECT_TRUE(files().empty()) << files().front();
 
   Btf bad = sampleBtf();
   bad.at(3, 2, 1) = std::nanf("");
   PairSource badSrc(bad);
   try {
-    lobe::buildStore(badSrc, path("n.lbtf"));
+    lobe::io::buildStore(badSrc, path("n.lbtf"));
     FAIL() << "a NaN was stored";
   } catch (const lobe::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("texel 3, pair 2"), std::string::npos) << e.what();
@@ -172,7 +160,7 @@ TEST_F(TexelStoreTest, HalfRangeIsClampedNotInfinite) {
   Btf b = sampleBtf();
   b.at(0, 0, 0) = 1e6f;
   b.at(1, 0, 0) = -1e6f;
-  const TexelStore s = lobe::writeStore(b, path("h.lbtf"));
+  const TexelStore s = lobe::io::writeStore(b, path("h.lbtf"));
   EXPECT_EQ(float(s.abrdf(0)[0]), 65504.0f);
   EXPECT_EQ(float(s.abrdf(1)[0]), -65504.0f);
 }
@@ -180,29 +168,29 @@ TEST_F(TexelStoreTest, HalfRangeIsClampedNotInfinite) {
 TEST_F(TexelStoreTest, CacheIsReusedWhileTheSignatureHolds) {
   const Btf b = sampleBtf();
   PairSource first(b, 99);
-  const TexelStore a = lobe::openCachedStore(first);
+  const TexelStore a = lobe::io::openCachedStore(first);
   EXPECT_EQ(first.reads.load(), b.pairCount());
   PairSource same(b, 99);
-  const TexelStore again = lobe::openCachedStore(same);
+  const TexelStore again = lobe::io::openCachedStore(same);
   EXPECT_EQ(same.reads.load(), 0) << "an unchanged input must reuse the cache";
   EXPECT_EQ(again.path(), a.path());
 
   const Btf changed = sampleBtf(8);
   PairSource edited(changed, 100);  // same path, new signature: rebuilt
-  const TexelStore rebuilt = lobe::openCachedStore(edited);
+  const TexelStore rebuilt = lobe::io::openCachedStore(edited);
   EXPECT_EQ(edited.reads.load(), b.pairCount());
   expectHalfOf(changed, rebuilt);
 
   // A damaged cache file is rebuilt rather than trusted or fatal.
   fs::resize_file(rebuilt.path(), fs::file_size(rebuilt.path()) - 10);
   PairSource afterDamage(changed, 100);
-  expectHalfOf(changed, lobe::openCachedStore(afterDamage));
+  expectHalfOf(changed, lobe::io::openCachedStore(afterDamage));
   EXPECT_EQ(afterDamage.reads.load(), b.pairCount());
 }
 
 TEST_F(TexelStoreTest, DamagedStoresAreOneLineInputErrors) {
   const Btf b = sampleBtf();
-  lobe::writeStore(b, path("d.lbtf"));
+  lobe::io::writeStore(b, path("d.lbtf"));
   const auto full = fs::file_size(path("d.lbtf"));
   for (std::uintmax_t size :
        {std::uintmax_t(0), std::uintmax_t(7), std::uintmax_t(40), std::uintmax_t(4096), full - 1}) {
@@ -221,7 +209,7 @@ TEST_F(TexelStoreTest, DamagedStoresAreOneLineInputErrors) {
 
 TEST_F(TexelStoreTest, PyramidAveragesTwoByTwoDownToOneTexel) {
   const Btf b = sampleBtf();
-  const TexelStore finest = lobe::writeStore(b, path("p.lbtf"), 5);
+  const TexelStore finest = lobe::io::writeStore(b, path("p.lbtf"), 5);
   const lobe::Pyramid p = lobe::Pyramid::build(TexelStore::open(finest.path()));
   ASSERT_EQ(p.levelCount(), 4);  // 7x5, 4x3, 2x2, 1x1
   const int sizes[4][2] = {{1, 1}, {2, 2}, {4, 3}, {7, 5}};

@@ -23,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "TempDir.h"
 #include "lobe/btf/Btf.h"
 #include "lobe/io/BtfSource.h"
 #include "lobe/io/Ubo2014Writer.h"
@@ -42,20 +43,7 @@ using lobe::io::Ubo2014WriteOptions;
 
 constexpr double kEps = 1e-5;  // the format's log offset (docs/FORMATS.md 7)
 
-class Ubo2014 : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("lobe-ubo2014-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
-  fs::path dir_;
-};
+using Ubo2014 = lobe::testing::TempDirTest<>;
 
 // 4 lights x 3 views = 12 pairs.
 Sampling smallSampling() {

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "TempDir.h"
 #include "lobe/project/Project.h"
 
 namespace {
@@ -47,23 +48,7 @@ void expectAllFinite(const nlohmann::json& j, const std::string& where) {
   }
 }
 
-class CliStability : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("lobe-cli-test-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-    // The lobe processes inherit it: their texel stores stay in the test folder.
-    ::setenv("LOBE_CACHE_DIR", (dir_ / "cache").c_str(), 1);
-  }
-  void TearDown() override {
-    ::unsetenv("LOBE_CACHE_DIR");
-    fs::remove_all(dir_);
-  }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  fs::path dir_;
-};
+using CliStability = lobe::testing::TempDirTest<lobe::testing::OwnCache::Yes>;
 
 void fitAndCheck(const std::string& input, const std::string& project, const std::string& report) {
   const Result r = runLobe("fit " + input + " -o " + project + " --lobes 3 --report " + report);

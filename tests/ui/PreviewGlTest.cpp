@@ -45,6 +45,15 @@ void settle() {
   }
 }
 
+// The measured data is read off the paint path; its half appears once it is in.
+bool measuredShown(PreviewView* view) {
+  for (int i = 0; i < 1200 && (view->measuredLoading() || view->rawFrame().isNull()); ++i) {
+    view->update();
+    QTest::qWait(25);
+  }
+  return !view->measuredLoading() && !view->rawFrame().isNull();
+}
+
 }  // namespace
 
 class PreviewGlTest : public QObject {
@@ -70,6 +79,7 @@ class PreviewGlTest : public QObject {
       view->update();
       settle();
       QVERIFY2(view->glProblem().isEmpty(), qPrintable(view->glProblem()));
+      QVERIFY(measuredShown(view));
       QVERIFY(!view->glRenderer().isEmpty());
       const Stats fitted = stats(view->fittedFrame()), raw = stats(view->rawFrame());
       QVERIFY2(fitted.litFraction > 0.05, qPrintable(QString::number(fitted.litFraction)));
@@ -113,6 +123,7 @@ class PreviewGlTest : public QObject {
     view->update();
     settle();
     QVERIFY2(view->glProblem().isEmpty(), qPrintable(view->glProblem()));
+    QVERIFY(measuredShown(view));
     const Stats fitted = stats(view->fittedFrame()), raw = stats(view->rawFrame());
     QVERIFY(fitted.litFraction > 0.2 && raw.litFraction > 0.2);
     QVERIFY2(std::abs(fitted.litFraction - raw.litFraction) < 0.05,

@@ -136,6 +136,12 @@ class ScreenshotGlTest : public QObject {
     settle();
     PreviewView* view = window.previewView();
     QVERIFY2(view->glProblem().isEmpty(), qPrintable(view->glProblem()));
+    // The measured half is read off the paint path: wait until it is shown.
+    for (int i = 0; i < 1200 && (view->measuredLoading() || view->rawFrame().isNull()); ++i) {
+      view->update();
+      QTest::qWait(25);
+    }
+    QVERIFY(!view->rawFrame().isNull());
     // Driven through the panel's own controls, so the captures show them right.
     auto* mesh = preview->widget()->findChild<QComboBox*>("previewMesh");
     auto* order = preview->widget()->findChild<QComboBox*>("previewMode");

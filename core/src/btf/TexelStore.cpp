@@ -17,8 +17,7 @@
 #include <limits>
 #include <mutex>
 
-#include "lobe/io/BtfSource.h"
-#include "lobe/io/ByteCursor.h"
+#include "lobe/util/ByteCursor.h"
 #include "lobe/util/Error.h"
 #include "lobe/util/Hash.h"
 #include "lobe/util/Log.h"
@@ -32,7 +31,6 @@ constexpr std::array<char, 8> kMagic = {'L', 'O', 'B', 'E', 'B', 'T', 'F', '1'};
 constexpr std::uint32_t kVersion = 2;
 constexpr std::uint64_t kAlignment = 4096;
 constexpr std::uint32_t kMaxExtent = 65536;
-constexpr float kHalfMax = 65504.0f;
 
 // ---- Header ----
 
@@ -80,7 +78,7 @@ std::vector<std::uint8_t> encodeHeader(const Header& h) {
   return out;
 }
 
-std::uint32_t extent(io::ByteCursor& c, const char* what) {
+std::uint32_t extent(ByteCursor& c, const char* what) {
   const std::uint64_t at = c.position();
   const std::uint32_t v = c.u32(what);
   if (v == 0 || v > kMaxExtent)
@@ -145,137 +143,48 @@ class OutputFile {
   int fd_ = -1;
 };
 
-// Half with clamping to the finite range; a non-finite value is bad input.
-struct HalfConverter {
-  std::atomic<std::size_t> clamped{0};
-  const io::BtfSource* source = nullptr;
+}  // namespace
 
-  Imath::half operator()(float v, std::size_t texel, int k) {
-    if (!std::isfinite(v))
-      throw InputError(source->path() + ": non-finite value at texel " + std::to_string(texel) +
-                       ", pair " + std::to_string(k));
-    if (std::abs(v) > kHalfMax) {
-      clamped.fetch_add(1, std::memory_order_relaxed);
-      v = std::copysign(kHalfMax, v);
-    }
-    return Imath::half(v);
-  }
+// ---- Writing ----
+
+struct StoreWriter::File {
+  File(const std::string& path, std::uint64_t size, std::size_t offset)
+      : out(path, size), dataOffset(offset) {}
+  OutputFile out;
+  std::size_t dataOffset;
 };
 
-class ProgressGate {
- public:
-  ProgressGate(const StoreBuildOptions& options, std::size_t total)
-      : options_(options), total_(total) {}
-  // Called from worker threads; serialises the callback.
-  void advance(std::size_t n) {
-    const std::size_t d = done_.fetch_add(n) + n;
-    if (!options_.progress) return;
-    std::lock_guard lock(mutex_);
-    if (!cancelled_ && !options_.progress(d, total_)) cancelled_ = true;
-  }
-  bool cancelled() const {
-    std::lock_guard lock(mutex_);
-    return cancelled_;
-  }
-
- private:
-  const StoreBuildOptions& options_;
-  std::size_t total_;
-  std::atomic<std::size_t> done_{0};
-  mutable std::mutex mutex_;
-  bool cancelled_ = false;
-};
-
-void throwIfCancelled(const ProgressGate& gate, const std::string& path) {
-  if (gate.cancelled()) throw WorkError(path + ": building the texel store was cancelled");
+StoreWriter::StoreWriter(const std::string& path, int width, int height, const Sampling& sampling,
+                         std::uint64_t signature, int reductions) {
+  Header h;
+  h.width = width;
+  h.height = height;
+  h.signature = signature;
+  h.reductions = reductions;
+  h.sampling = sampling;
+  const std::vector<std::uint8_t> header = encodeHeader(h);
+  const std::uint64_t dataBytes =
+      std::uint64_t(width) * std::uint64_t(height) * std::uint64_t(sampling.pairCount()) * 6;
+  file_ = std::make_unique<File>(path, header.size() + dataBytes, header.size());
+  file_->out.write(0, header.data(), header.size());
 }
 
-// Images (one per pair) in batches of consecutive pairs: decode the batch in
-// parallel, then transpose each block of texels and write its slice of every
-// texel's record. With the whole of K in one batch the writes are sequential.
-void buildFromPairs(const io::BtfSource& src, OutputFile& out, std::uint64_t dataOffset,
-                    const StoreBuildOptions& options, HalfConverter& toHalf) {
-  const std::size_t T = std::size_t(src.texelCount());
-  const int K = src.pairCount();
-  const std::size_t imageHalfBytes = T * 3 * 2, imageFloatBytes = T * 3 * 4;
-  const std::size_t workers = std::size_t(tbb::this_task_arena::max_concurrency());
-  const std::size_t scratch = workers * imageFloatBytes;
-  const std::size_t budget =
-      options.memoryBudgetBytes > scratch ? options.memoryBudgetBytes - scratch : 0;
-  const int batch = int(std::clamp<std::size_t>(budget / imageHalfBytes, 1, std::size_t(K)));
-  log::debug(src.path() + ": transposing " + std::to_string(K) + " images in batches of " +
-             std::to_string(batch));
+StoreWriter::~StoreWriter() = default;
 
-  std::vector<Imath::half> images(std::size_t(batch) * T * 3);
-  constexpr std::size_t kTexelBlock = 64;
-  ProgressGate gate(options, std::size_t(K) * 2);
-  for (int k0 = 0; k0 < K; k0 += batch) {
-    const int n = std::min(batch, K - k0);
-    tbb::parallel_for(0, n, [&](int i) {
-      if (gate.cancelled()) return;
-      thread_local std::vector<float> rgb;
-      rgb.resize(T * 3);
-      src.readPair(k0 + i, rgb.data());
-      Imath::half* dst = images.data() + std::size_t(i) * T * 3;
-      for (std::size_t j = 0; j < T * 3; ++j) dst[j] = toHalf(rgb[j], j / 3, k0 + i);
-      gate.advance(1);
-    });
-    throwIfCancelled(gate, out.path());
-    const std::size_t blocks = (T + kTexelBlock - 1) / kTexelBlock;
-    tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t b) {
-      const std::size_t t0 = b * kTexelBlock, t1 = std::min(T, t0 + kTexelBlock);
-      thread_local std::vector<Imath::half> block;
-      block.resize(kTexelBlock * std::size_t(n) * 3);
-      for (int i = 0; i < n; ++i) {
-        const Imath::half* img = images.data() + std::size_t(i) * T * 3;
-        for (std::size_t t = t0; t < t1; ++t) {
-          Imath::half* d = block.data() + ((t - t0) * std::size_t(n) + std::size_t(i)) * 3;
-          d[0] = img[t * 3];
-          d[1] = img[t * 3 + 1];
-          d[2] = img[t * 3 + 2];
-        }
-      }
-      const std::size_t recordBytes = std::size_t(K) * 6, sliceBytes = std::size_t(n) * 6;
-      if (n == K) {
-        out.write(dataOffset + t0 * recordBytes, block.data(), (t1 - t0) * recordBytes);
-      } else {
-        for (std::size_t t = t0; t < t1; ++t)
-          out.write(dataOffset + t * recordBytes + std::size_t(k0) * 6,
-                    block.data() + (t - t0) * std::size_t(n) * 3, sliceBytes);
-      }
-    });
-    gate.advance(std::size_t(n));
-    throwIfCancelled(gate, out.path());
-  }
+const std::string& StoreWriter::path() const {
+  return file_->out.path();
 }
 
-// Bands of texel rows, each converted and written in one sequential piece.
-void buildFromRows(const io::BtfSource& src, OutputFile& out, std::uint64_t dataOffset,
-                   const StoreBuildOptions& options, HalfConverter& toHalf) {
-  const int W = src.width(), H = src.height(), K = src.pairCount();
-  const std::size_t rowValues = std::size_t(W) * std::size_t(K) * 3;
-  const std::size_t rowBytes = rowValues * (4 + 2);
-  const std::size_t workers = std::size_t(tbb::this_task_arena::max_concurrency());
-  // Each worker holds one chunk of rows; at least one row each.
-  const int chunk = int(std::clamp<std::size_t>(options.memoryBudgetBytes / (workers * rowBytes), 1,
-                                                std::size_t(std::max(1, H / int(workers)))));
-  log::debug(src.path() + ": converting texel rows in chunks of " + std::to_string(chunk));
-  const int chunks = (H + chunk - 1) / chunk;
-  ProgressGate gate(options, std::size_t(H));
-  tbb::parallel_for(0, chunks, [&](int c) {
-    if (gate.cancelled()) return;
-    const int y0 = c * chunk, rows = std::min(chunk, H - y0);
-    std::vector<float> values(std::size_t(rows) * rowValues);
-    src.readTexelRows(y0, rows, values.data());
-    std::vector<Imath::half> halves(values.size());
-    const std::size_t stride = std::size_t(K) * 3;
-    for (std::size_t i = 0; i < values.size(); ++i)
-      halves[i] = toHalf(values[i], std::size_t(y0) * W + i / stride, int(i % stride / 3));
-    out.write(dataOffset + std::size_t(y0) * rowValues * 2, halves.data(), halves.size() * 2);
-    gate.advance(std::size_t(rows));
-  });
-  throwIfCancelled(gate, out.path());
+void StoreWriter::write(std::size_t first, const Imath::half* values, std::size_t count) {
+  file_->out.write(file_->dataOffset + first * 2, values, count * 2);
 }
+
+TexelStore StoreWriter::commit() {
+  file_->out.commit();
+  return TexelStore::open(file_->out.path());
+}
+
+namespace {
 
 std::uint64_t fileSignature(const std::string& path) {
   std::error_code ec;
@@ -296,7 +205,7 @@ std::uint64_t fileSignature(const std::string& path) {
 TexelStore TexelStore::open(const std::string& path) {
   TexelStore s;
   s.file_ = MappedFile(path);
-  io::ByteCursor c(s.file_.bytes(), path);
+  ByteCursor c(s.file_.bytes(), path);
   const std::uint8_t* magic = c.take(8, "magic");
   if (!std::equal(kMagic.begin(), kMagic.end(), magic))
     c.fail("not a Lobe Studio BTF store (wrong magic)", 0);
@@ -415,53 +324,6 @@ std::pair<float, float> TexelStore::valueRange() const {
   return {lo, hi};
 }
 
-// ---- Building ----
-
-TexelStore buildStore(const io::BtfSource& source, const std::string& path,
-                      const StoreBuildOptions& options) {
-  Header h;
-  h.width = source.width();
-  h.height = source.height();
-  h.signature = source.signature();
-  h.sampling = source.sampling();
-  const std::vector<std::uint8_t> header = encodeHeader(h);
-  const std::uint64_t dataBytes = std::uint64_t(source.texelCount()) * source.pairCount() * 6;
-  {
-    OutputFile out(path, header.size() + dataBytes);
-    out.write(0, header.data(), header.size());
-    HalfConverter toHalf;
-    toHalf.source = &source;
-    if (source.pairMajor())
-      buildFromPairs(source, out, header.size(), options, toHalf);
-    else
-      buildFromRows(source, out, header.size(), options, toHalf);
-    if (toHalf.clamped > 0)
-      log::warning(source.path() + ": " + std::to_string(toHalf.clamped.load()) +
-                   " values above 65504 were clamped to half's range");
-    out.commit();
-  }
-  return TexelStore::open(path);
-}
-
-TexelStore writeStore(const Btf& btf, const std::string& path, std::uint64_t signature,
-                      int reductions) {
-  const auto source = io::memorySource(btf, "native", signature);
-  Header h;
-  h.width = btf.width();
-  h.height = btf.height();
-  h.signature = signature;
-  h.reductions = reductions;
-  h.sampling = btf.sampling();
-  const std::vector<std::uint8_t> header = encodeHeader(h);
-  OutputFile out(path, header.size() + btf.data().size() * 2);
-  out.write(0, header.data(), header.size());
-  HalfConverter toHalf;
-  toHalf.source = source.get();
-  buildFromRows(*source, out, header.size(), StoreBuildOptions{}, toHalf);
-  out.commit();
-  return TexelStore::open(path);
-}
-
 std::string cacheDirectory() {
   std::string dir;
   if (const char* d = std::getenv("LOBE_CACHE_DIR"); d && *d)
@@ -486,8 +348,13 @@ std::string hex(std::uint64_t v) {
   return buf;
 }
 
-// A cached store if it exists, is complete and carries `signature`.
-bool tryOpenCached(const std::string& path, std::uint64_t signature, TexelStore& out) {
+}  // namespace
+
+std::string cachePath(std::uint64_t key, const std::string& suffix) {
+  return cacheDirectory() + "/" + hex(key) + suffix;
+}
+
+bool openCurrentStore(const std::string& path, std::uint64_t signature, TexelStore& out) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return false;
   try {
@@ -501,23 +368,6 @@ bool tryOpenCached(const std::string& path, std::uint64_t signature, TexelStore&
   }
 }
 
-}  // namespace
-
-TexelStore openCachedStore(const io::BtfSource& source, const StoreBuildOptions& options) {
-  // One cache file per input path: a changed input replaces its old cache.
-  Fnv1a key;
-  std::error_code ec;
-  key.add(fs::absolute(source.path(), ec).string());
-  const std::string path = cacheDirectory() + "/" + hex(key.value()) + ".lbtf";
-  TexelStore store;
-  if (tryOpenCached(path, source.signature(), store)) {
-    log::debug(source.path() + ": reusing the texel store " + path);
-    return store;
-  }
-  log::info(source.path() + ": building the texel store " + path);
-  return buildStore(source, path, options);
-}
-
 // ---- Pyramid ----
 
 namespace {
@@ -529,16 +379,8 @@ TexelStore reduce(const TexelStore& fine, const std::string& path, std::uint64_t
                   const StoreBuildOptions& options) {
   const int W = fine.width(), H = fine.height();
   const int w = (W + 1) / 2, h = (H + 1) / 2;
-  Header hd;
-  hd.width = w;
-  hd.height = h;
-  hd.signature = signature;
-  hd.reductions = fine.reductions() + 1;
-  hd.sampling = fine.sampling();
-  const std::vector<std::uint8_t> header = encodeHeader(hd);
+  StoreWriter out(path, w, h, fine.sampling(), signature, fine.reductions() + 1);
   const std::size_t S = fine.stride();
-  OutputFile out(path, header.size() + std::size_t(w) * std::size_t(h) * S * 2);
-  out.write(0, header.data(), header.size());
   const std::size_t rowBytes = std::size_t(w) * S * (4 + 2);
   const std::size_t workers = std::size_t(tbb::this_task_arena::max_concurrency());
   const int chunk = int(std::clamp<std::size_t>(options.memoryBudgetBytes / (workers * rowBytes), 1,
@@ -563,10 +405,9 @@ TexelStore reduce(const TexelStore& fine, const std::string& path, std::uint64_t
         Imath::half* dst = halves.data() + (std::size_t(y - y0) * w + x) * S;
         for (std::size_t i = 0; i < S; ++i) dst[i] = Imath::half(sum[i] / float(n));
       }
-    out.write(header.size() + std::size_t(y0) * w * S * 2, halves.data(), halves.size() * 2);
+    out.write(std::size_t(y0) * w * S, halves.data(), halves.size());
   });
-  out.commit();
-  return TexelStore::open(path);
+  return out.commit();
 }
 
 }  // namespace
@@ -580,7 +421,7 @@ Pyramid Pyramid::build(TexelStore finest, const StoreBuildOptions& options) {
   std::error_code ec;
   key.add(fs::absolute(finest.path(), ec).string());
   key.add(std::uint64_t(finest.reductions()));
-  const std::string stem = cacheDirectory() + "/" + hex(key.value());
+  const std::string stem = cachePath(key.value(), "");
   std::vector<TexelStore> finestFirst;
   finestFirst.push_back(std::move(finest));
   while (finestFirst.back().width() > 1 || finestFirst.back().height() > 1) {
@@ -591,7 +432,7 @@ Pyramid Pyramid::build(TexelStore finest, const StoreBuildOptions& options) {
     sig.add(std::uint64_t(r));
     const std::string path = stem + ".r" + std::to_string(r) + ".lbtf";
     TexelStore coarse;
-    if (!tryOpenCached(path, sig.value(), coarse))
+    if (!openCurrentStore(path, sig.value(), coarse))
       coarse = reduce(fine, path, sig.value(), options);
     finestFirst.push_back(std::move(coarse));
   }

@@ -124,11 +124,9 @@ std::string generateShader(const ExportModel& m, const ShaderOptions& options,
     << "// Directions: unit vectors in the tangent frame, z up (docs/EXPORT.md).\n";
   o << define("LOBE_J", std::to_string(m.layout.J))
     << define("LOBE_NP", std::to_string(m.layout.Np))
-    << define("LOBE_MAX_LIGHTS", std::to_string(options.maxLights))
-    << define("LOBE_PSI_EPSILON", literal(model::kPsiEpsilon))
-    << define("LOBE_EXPONENT_MAX", literal(model::kExponentMax))
-    << define("LOBE_CENTRE_NORM_MIN", literal(model::kCentreNormMin))
-    << define("LOBE_HAS_COEFFICIENTS", m.layers(Category::Coefficients) > 0 ? "1" : "0")
+    << define("LOBE_MAX_LIGHTS", std::to_string(options.maxLights));
+  for (const auto& [name, value] : model::shaderDefines()) o << define(name, value);
+  o << define("LOBE_HAS_COEFFICIENTS", m.layers(Category::Coefficients) > 0 ? "1" : "0")
     << define("LOBE_HAS_CENTRES", m.layers(Category::Centres) > 0 ? "1" : "0")
     << define("LOBE_HAS_ALPHAS", m.layers(Category::Alphas) > 0 ? "1" : "0")
     << define("SRBF_ACCESSORS_DEFINED", "1") << "\n";

@@ -6,6 +6,7 @@
 #include <array>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include "lobe/btf/Btf.h"
 #include "lobe/btf/TexelStore.h"
@@ -115,7 +116,17 @@ std::unique_ptr<BtfSource> ownedMemorySource(Btf btf, std::string format, std::u
 std::unique_ptr<BtfSource> openSource(const std::string& path, const ReadOptions& options) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw InputError(path + ": no such file or directory");
-  if (fs::is_directory(path, ec)) return openImageFolder(path, options);
+  if (fs::is_directory(path, ec)) {
+    // `lobe sample -o DIR` in the btf and native layouts writes DIR/btf.btf or
+    // DIR/btf.lbtf: a folder holding exactly one such file stands for that file.
+    std::vector<fs::path> stores;
+    for (const fs::directory_entry& e : fs::directory_iterator(path, ec)) {
+      const std::string ext = e.path().extension().string();
+      if (e.is_regular_file(ec) && (ext == ".lbtf" || ext == ".btf")) stores.push_back(e.path());
+    }
+    if (stores.size() == 1) return openSource(stores[0].string(), options);
+    return openImageFolder(path, options);
+  }
   if (looksLikeNative(path)) {
     if (nativeVersion(path) == 1) {
       Btf btf = readNative(path);

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <numbers>
 
+#include "lobe/io/StoreBuild.h"
 #include "lobe/synth/MaterialGenerator.h"
 #include "lobe/util/Error.h"
 #include "lobe/util/Hash.h"

@@ -64,7 +64,7 @@
 #include <vector>
 
 #include "lobe/io/BtfSource.h"
-#include "lobe/io/ByteCursor.h"
+#include "lobe/util/ByteCursor.h"
 #include "lobe/util/Error.h"
 #include "lobe/util/Hash.h"
 #include "lobe/util/MappedFile.h"

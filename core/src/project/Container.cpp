@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "lobe/io/ByteCursor.h"
+#include "lobe/util/ByteCursor.h"
 #include "lobe/util/Error.h"
 #include "lobe/util/Hash.h"
 #include "lobe/util/MappedFile.h"
@@ -91,14 +91,14 @@ void writeContainer(const std::string& path, const Container& c) {
 
 Container readContainer(const std::string& path) {
   const MappedFile file(path);
-  io::ByteCursor c(file.bytes(), path);
+  ByteCursor c(file.bytes(), path);
   const std::uint8_t* magic = c.take(8, "magic");
   if (!std::equal(kMagic.begin(), kMagic.end(), magic))
     c.fail("not a Lobe Studio project or checkpoint (wrong magic)", 0);
   if (file.size() < 24) c.fail("truncated", file.size());
   Fnv1a h;
   h.add(file.data(), file.size() - 8);
-  if (h.value() != io::ByteCursor::load64(file.data() + file.size() - 8))
+  if (h.value() != ByteCursor::load64(file.data() + file.size() - 8))
     throw InputError(path + ": damaged or truncated (checksum mismatch)");
   const std::uint64_t textBytes = c.u64("JSON length");
   const std::uint8_t* text = c.take(textBytes, "JSON text");

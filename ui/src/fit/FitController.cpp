@@ -16,9 +16,9 @@
 #include "edit/EditCommands.h"
 #include "fit/FitCommand.h"
 #include "lobe/fit/CpuGradientBackend.h"
-#include "lobe/fit/FitResult.h"
 #include "lobe/fit/TexelFitter.h"
-#include "lobe/gpu/GlGradientBackend.h"
+#include "lobe/gpu/BackendChoice.h"
+#include "lobe/job/FitJob.h"
 #include "lobe/ui/StudioDocument.h"
 #include "lobe/util/Error.h"
 
@@ -52,25 +52,18 @@ void lowerPriority() {
   if (errno == 0) setpriority(PRIO_PROCESS, tid, std::min(19, current + 5));
 }
 
+// The panel's gl falls back to cpu with a notice, as `lobe fit --backend auto` does.
 std::unique_ptr<GradientBackend> makeBackend(const QString& name,
                                              const std::function<void(QString)>& notice,
                                              std::string& renderer) {
-  if (name == "gl") {
-    try {
-      auto gl = std::make_unique<gpu::GlGradientBackend>();  // headless, owned by this thread
-      renderer = gl->context().renderer();
-      return gl;
-    } catch (const gpu::GpuUnavailable& e) {
-      // Worded as `lobe fit --backend auto` words it.
-      const QString kWhat = "OpenGL 4.3 core is not available";
-      QString why = QString::fromUtf8(e.what());
-      if (!why.startsWith(kWhat)) why = QString("%1 (%2)").arg(kWhat, why);
-      notice(QString("fit: backend gl: %1; using the cpu backend").arg(why));
-    }
-  } else if (name != "cpu") {
+  if (name != "cpu" && name != "gl")
     throw InputError("fit: backend must be cpu or gl, got '" + name.toStdString() + "'");
-  }
-  return std::make_unique<CpuGradientBackend>();
+  gpu::BackendChoice choice = gpu::chooseBackend(name == "gl" ? "auto" : "cpu", "fit");
+  if (!choice.fallback.empty())
+    notice(QString("fit: backend gl: %1; using the cpu backend")
+               .arg(QString::fromStdString(choice.fallback)));
+  renderer = choice.glRenderer;
+  return std::move(choice.backend);
 }
 
 QString runLabel(const FitSettings& s) {
@@ -226,88 +219,70 @@ void FitController::runFit(std::shared_ptr<Shared> sh, FitRequest req, int run) 
     if (req.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, req.threads);
     const int usedThreads =
         int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
-    std::string renderer;
-    std::unique_ptr<GradientBackend> backend = makeBackend(
-        req.backend, [&](QString m) { post([this, m] { emit message(m); }); }, renderer);
     const Pyramid& pyramid = doc_->pyramid();  // immutable while the document is busy
-    const double inputMax = doc_->inputMax();
-    const std::string input = doc_->inputSpec().toStdString();
+    FitJobSpec spec;
+    spec.input = doc_->inputSpec().toStdString();
+    spec.settings = req.settings;
+    spec.hierarchy = req.hierarchy;
+    spec.threads = usedThreads;
+    spec.checkpointSeconds = 0.5;  // the error map's refresh at band ends
+    BackendFactory factory = [&] {
+      FitBackend b;
+      b.backend = makeBackend(
+          req.backend, [&](QString m) { post([this, m] { emit message(m); }); }, b.glRenderer);
+      return b;
+    };
+    FitJob job(pyramid, doc_->inputMax(), factory, spec);
 
-    HierarchySettings h = req.hierarchy;
-    HierarchyState state;
-    nlohmann::json trace = nlohmann::json::array();
-    double lastTrace = -1.0;
+    FitJobEvents events;
+    events.state = [&](const HierarchicalFitter& fitter, const HierarchyState& st) {
+      if (st.errors.empty()) return;
+      const int level = int(st.errors.size()) - 1;
+      const TexelStore& ls = fitter.store(level);
+      {
+        std::lock_guard lock(sh->mutex);
+        sh->errorLevel = level;
+        sh->errorWidth = ls.width();
+        sh->errorHeight = ls.height();
+        sh->errors.resize(qsizetype(st.errors.back().size()));
+        std::copy(st.errors.back().begin(), st.errors.back().end(), sh->errors.begin());
+      }
+      if (sh->errorsPosted.exchange(true)) return;
+      post([this, sh] {
+        int lv, w, ht;
+        QVector<float> e;
+        {
+          std::lock_guard lock(sh->mutex);
+          sh->errorsPosted = false;
+          lv = sh->errorLevel;
+          w = sh->errorWidth;
+          ht = sh->errorHeight;
+          e = sh->errors;
+        }
+        emit levelErrors(lv, w, ht, e);
+      });
+    };
+    events.progress = [&](const HierarchyEvent& e) {
+      {
+        std::lock_guard lock(sh->mutex);
+        sh->latest = {run,           QString::fromStdString(e.stage),
+                      e.level,       e.levelCount,
+                      e.pass,        e.texelsDone,
+                      e.texelsTotal, e.seconds,
+                      e.E,           e.seRatioPercent};
+      }
+      postLatestProgress(sh);
+    };
+    // Pause is a stop that keeps the state (see the header).
+    events.stopRequested = [&] { return sh->cancel || sh->pause; };
     for (;;) {
-      HierarchicalFitter fitter(pyramid, req.settings, h, *backend, inputMax);
-      auto postErrors = [&](const HierarchyState& st) {
-        if (st.errors.empty()) return;
-        const int level = int(st.errors.size()) - 1;
-        const TexelStore& ls = fitter.store(level);
-        {
-          std::lock_guard lock(sh->mutex);
-          sh->errorLevel = level;
-          sh->errorWidth = ls.width();
-          sh->errorHeight = ls.height();
-          sh->errors.resize(qsizetype(st.errors.back().size()));
-          std::copy(st.errors.back().begin(), st.errors.back().end(), sh->errors.begin());
-        }
-        if (sh->errorsPosted.exchange(true)) return;
-        post([this, sh] {
-          int lv, w, ht;
-          QVector<float> e;
-          {
-            std::lock_guard lock(sh->mutex);
-            sh->errorsPosted = false;
-            lv = sh->errorLevel;
-            w = sh->errorWidth;
-            ht = sh->errorHeight;
-            e = sh->errors;
-          }
-          emit levelErrors(lv, w, ht, e);
-        });
-      };
-      HierarchicalFitter::Control ctl;
-      ctl.progress = [&](const HierarchyEvent& e) {
-        // The report's trace, as `lobe fit` keeps it (docs/CLI.md, "trace").
-        if (e.seconds - lastTrace >= 0.25 || trace.empty()) {
-          trace.push_back({{"t", e.seconds},
-                           {"se_ratio_percent", e.seRatioPercent},
-                           {"E", e.E},
-                           {"level", e.level},
-                           {"pass", e.pass}});
-          lastTrace = e.seconds;
-        }
-        {
-          std::lock_guard lock(sh->mutex);
-          sh->latest = {run,           QString::fromStdString(e.stage),
-                        e.level,       e.levelCount,
-                        e.pass,        e.texelsDone,
-                        e.texelsTotal, e.seconds,
-                        e.E,           e.seRatioPercent};
-        }
-        postLatestProgress(sh);
-      };
-      // Pause is a stop that keeps the state (see the header).
-      ctl.cancelled = [&] { return sh->cancel || sh->pause; };
-      ctl.checkpoint = postErrors;
-      ctl.checkpointSeconds = 0.5;  // the error map's refresh at band ends
-      state = fitter.run(ctl, std::move(state));
-      if (state.done) {
-        postErrors(state);
-        FitRunInfo info;
-        info.input = input;
-        info.settings = req.settings;
-        info.hierarchy = h;
-        info.trace = trace;
-        info.glRenderer = renderer;
-        info.threads = usedThreads;
-        auto project =
-            std::make_shared<Project>(assembleProject(fitter, state, info, *backend, inputMax));
-        project->report["stopped"] = "converged";
+      FitJobResult result = job.run(events);
+      if (result.project) {
+        auto project = std::make_shared<Project>(std::move(*result.project));
         // The backend goes first (a GL context takes a while to tear down), so
         // that it is gone before the GUI can start the next run, whose
         // launch() joins this thread.
-        backend.reset();
+        job.releaseBackend();
         post([this, project] {
           const double se = project->report.value("se_ratio_percent", 0.0);
           const double seconds = project->report.value("fit_seconds", 0.0);
@@ -325,16 +300,12 @@ void FitController::runFit(std::shared_ptr<Shared> sh, FitRequest req, int run) 
         std::unique_lock lock(sh->mutex);
         sh->wake.wait(lock, [&] { return sh->cancel || !sh->pause; });
         if (sh->changed) {
-          const int radius = h.neighbourRadius, up = h.upsamplingRadius;
-          h = *sh->changed;
-          // The windows shape the state (valid flags, parents): they stay.
-          h.neighbourRadius = radius;
-          h.upsamplingRadius = up;
+          job.changeHierarchy(*sh->changed);
           sh->changed.reset();
         }
       }
       if (sh->cancel) {
-        backend.reset();
+        job.releaseBackend();
         post([this] {
           done();
           emit cancelled();

@@ -1,20 +1,19 @@
 // epoxy's GL header comes before Qt's (qopengl.h would pull in the system gl.h).
 #include "lobe/gpu/GlContext.h"
-#include "lobe/gpu/GlMesh.h"
+#include "lobe/gpu/MaterialRenderer.h"
 #include "lobe/gpu/Mesh.h"
-#include "lobe/gpu/OffscreenTarget.h"
 #include "lobe/gpu/ParameterMips.h"
-#include "lobe/gpu/ParameterTextures.h"
-#include "lobe/gpu/RawBtfTextures.h"
-#include "lobe/gpu/Renderer.h"
 // clang-format off
 #include "lobe/ui/views/PreviewView.h"
 // clang-format on
 
+#include <QCoreApplication>
 #include <QMouseEvent>
 #include <QOffscreenSurface>
 #include <QOpenGLContext>
 #include <QPainter>
+#include <QPointer>
+#include <QThreadPool>
 #include <QWheelEvent>
 #include <cmath>
 #include <numbers>
@@ -131,13 +130,9 @@ bool PreviewView::openGlAvailable(QString* why) {
 }
 
 void PreviewView::releaseGl() {
-  target_.reset();
-  glMesh_.reset();
-  renderer3d_.reset();
-  raw_.reset();
-  parameters_.reset();
-  gl_.reset();
-  parametersDirty_ = rawDirty_ = rendererDirty_ = true;
+  scene_.reset();
+  meshUploaded_ = false;
+  parametersDirty_ = rawDirty_ = true;
 }
 
 void PreviewView::resetCamera() {
@@ -204,11 +199,11 @@ void PreviewView::initializeGL() {
               .arg(major)
               .arg(minor)
               .toStdString());
-    gl_ = gpu::GlContext::adoptCurrent();
-    renderer_ = QString::fromStdString(gl_->renderer() + ", " + gl_->version());
+    scene_ = gpu::MaterialRenderer::onCurrentContext();
+    renderer_ = QString::fromStdString(scene_->glRenderer() + ", " + scene_->glVersion());
   } catch (const std::exception& e) {
     problem_ = QString::fromStdString(e.what());
-    gl_.reset();
+    scene_.reset();
     log::warning(std::string("3D preview: ") + e.what());
   }
   // A floating dock moves this widget to another window: Qt then makes a new
@@ -221,58 +216,83 @@ void PreviewView::initializeGL() {
   });
 }
 
+// Reading every measured pair can take seconds: it runs on a pool thread, and the
+// data is uploaded by the paint after it arrives. A newer request (another input)
+// makes an older one's result stale.
+void PreviewView::startMeasuredRead() {
+  const int request = ++measuredRequest_;
+  measuredLoading_ = true;
+  const std::string input = document_->inputSpec().toStdString();
+  QPointer<PreviewView> self(this);
+  QThreadPool::globalInstance()->start([self, request, input] {
+    auto data = std::make_shared<gpu::MeasuredData>();
+    QString problem;
+    try {
+      *data = gpu::MeasuredData::read(*io::openInput(input));
+    } catch (const std::exception& e) {
+      problem = QString::fromUtf8(e.what());
+      data.reset();
+    }
+    QMetaObject::invokeMethod(
+        qApp,
+        [self, request, data, problem] {
+          if (!self || request != self->measuredRequest_) return;
+          self->measuredLoading_ = false;
+          self->measured_ = data;
+          self->rawProblem_ = problem;
+          self->update();
+        },
+        Qt::QueuedConnection);
+  });
+}
+
 void PreviewView::ensureResources() {
   if (parametersDirty_) {
-    parameters_.reset();
-    if (document_->hasProject())
-      parameters_ = std::make_unique<gpu::ParameterTextures>(
-          *gl_, gpu::ParameterMips::fromProject(document_->project()));
+    if (document_->hasProject()) {
+      const gpu::ParameterMips mips = gpu::ParameterMips::fromProject(document_->project());
+      scene_->setParameters(&mips);
+    } else {
+      scene_->setParameters(nullptr);
+    }
     parametersDirty_ = false;
-    rendererDirty_ = true;
+    scene_->prepare();
   }
   if (rawDirty_ && sideBySide_) {
-    raw_.reset();
+    scene_->clearMeasured();
+    measured_.reset();
     rawProblem_.clear();
     if (document_->hasInput()) {
       const double bytes = double(document_->width()) * document_->height() *
                            document_->sampling().pairCount() * 8.0 * 4.0 / 3.0;
-      if (bytes > kMaxRawBytes) {
+      if (bytes > kMaxRawBytes)
         rawProblem_ = tr("The measured data (%1 GiB on the GPU) is too large for the raw preview")
                           .arg(bytes / double(1 << 30), 0, 'f', 1);
-      } else {
-        const auto source = io::openInput(document_->inputSpec().toStdString());
-        raw_ = std::make_unique<gpu::RawBtfTextures>(*gl_, *source);
-      }
+      else
+        startMeasuredRead();
     }
     rawDirty_ = false;
-    rendererDirty_ = true;
   }
-  if (rendererDirty_) {
-    renderer3d_.reset();
-    if (parameters_ || raw_) {
-      renderer3d_ = std::make_unique<gpu::Renderer>(*gl_, parameters_.get(), raw_.get());
-      renderer3d_->prepare();
-    }
-    rendererDirty_ = false;
+  if (measured_) {
+    scene_->setMeasured(*measured_);
+    measured_.reset();  // the GPU holds it now
+    scene_->prepare();
   }
-  if (!glMesh_ || glMeshKind_ != mesh_) {
-    glMesh_ = std::make_unique<gpu::GlMesh>(*gl_, meshOf(mesh_));
+  if (!meshUploaded_ || glMeshKind_ != mesh_) {
+    scene_->setMesh(meshOf(mesh_));
     glMeshKind_ = mesh_;
+    meshUploaded_ = true;
   }
 }
 
 QImage PreviewView::renderHalf(bool raw, int width, int height) {
-  if (!target_ || target_->width() != width || target_->height() != height)
-    target_ = std::make_unique<gpu::OffscreenTarget>(*gl_, width, height);
   std::vector<gpu::DirectionalLight> lights;
   for (int i = 0; i < lightCount_; ++i)
     lights.push_back({lightDirection(lights_[std::size_t(i)]),
                       Eigen::Vector3f::Constant(float(lights_[std::size_t(i)].irradiance))});
   gpu::RenderOptions options;
   options.mode = raw ? gpu::RenderMode::RawData : gpu::RenderMode(int(mode_));
-  renderer3d_->renderScene(*target_, *glMesh_, camera_, lights, options,
-                           Eigen::Vector2f::Constant(float(tiling_)));
-  const std::vector<float> rgb = target_->readRgb();
+  const std::vector<float> rgb = scene_->renderScene(width, height, camera_, lights, options,
+                                                     Eigen::Vector2f::Constant(float(tiling_)));
   QImage image(width, height, QImage::Format_RGB32);
   const ToneMap tone = ToneMap::of(*document_);
   for (int y = 0; y < height; ++y) {
@@ -296,37 +316,32 @@ void PreviewView::paintGL() {
   const int halfW = split ? std::max(1, w / 2) : w;
   fittedFrame_ = rawFrame_ = QImage();
   QString fittedNote, rawNote;
-  if (gl_ && problem_.isEmpty()) {
+  if (scene_ && problem_.isEmpty()) {
     // Errors Qt's own drawing left behind are not ours: clear them so that the
     // checks in gpu/ report only what it did.
-    while (glGetError() != GL_NO_ERROR) {
-    }
+    scene_->discardPendingErrors();
     try {
       ensureResources();
-      if (parameters_)
+      if (scene_->hasParameters())
         fittedFrame_ = renderHalf(false, halfW, h);
       else
         fittedNote = document_->hasInput()
                          ? tr("No fitted project yet: run a fit (F5) or open a .lobe")
                          : tr("Open a BTF or a project to preview it");
       if (split) {
-        if (raw_)
+        if (scene_->hasMeasured())
           rawFrame_ = renderHalf(true, halfW, h);
         else
-          rawNote = !rawProblem_.isEmpty() ? rawProblem_ : tr("No measured data open");
+          rawNote = !rawProblem_.isEmpty() ? rawProblem_
+                    : measuredLoading_     ? tr("Reading the measured data\u2026")
+                                           : tr("No measured data open");
       }
     } catch (const std::exception& e) {
       problem_ = tr("The 3D preview failed: %1").arg(QString::fromUtf8(e.what()));
       log::warning("3D preview: " + problem_.toStdString());
     }
     // Hand the GL state back as QPainter expects it.
-    glBindFramebuffer(GL_FRAMEBUFFER, defaultFramebufferObject());
-    glBindVertexArray(0);
-    glUseProgram(0);
-    glDisable(GL_DEPTH_TEST);
-    glDisable(GL_CULL_FACE);
-    glActiveTexture(GL_TEXTURE0);
-    glViewport(0, 0, w, h);
+    scene_->restoreHostState(defaultFramebufferObject(), w, h);
   }
   // Everything is composed on a raster image and drawn onto the GL surface as
   // one picture: text drawn by the GL paint engine would leave a glyph cache in
@@ -344,7 +359,7 @@ void PreviewView::paintGL() {
 void PreviewView::paintFrame(QPainter& p, bool split, const QString& fittedNote,
                              const QString& rawNote) {
   p.fillRect(rect(), QColor(20, 20, 23));
-  if (!problem_.isEmpty() || !gl_) {
+  if (!problem_.isEmpty() || !scene_) {
     paintMessage(p, rect(),
                  (problem_.isEmpty() ? tr("No OpenGL context") : problem_) +
                      tr("\n\nThe other views work without it; `lobe render` renders offscreen."));

@@ -1,8 +1,7 @@
 #pragma once
 // The texel-major, half-precision, memory-mapped BTF store (docs/INPUT.md): the ABRDF of one texel
 // (all K pairs, RGB) is contiguous, which is the fitter's access pattern. Raw data arrives one
-// image per pair; buildStore transposes it while streaming, with peak memory bounded by a budget
-// rather than by the input size.
+// image per pair; io::buildStore (io/StoreBuild.h) transposes it while streaming.
 //
 // A store is a `.lbtf` file of version 2 (io/NativeStore.h describes version 1):
 //
@@ -37,10 +36,6 @@
 #include "lobe/util/MappedFile.h"
 
 namespace lobe {
-
-namespace io {
-class BtfSource;
-}
 
 class TexelStore {
  public:
@@ -86,24 +81,41 @@ struct StoreBuildOptions {
   // transpose, texel bands). Mapped input pages are the kernel's to evict.
   std::size_t memoryBudgetBytes = std::size_t(2) << 30;
   // Called now and then with (done, total) work units; return false to cancel
-  // (buildStore then removes its temporary file and throws WorkError).
+  // (io::buildStore then removes its temporary file and throws WorkError).
   std::function<bool(std::size_t done, std::size_t total)> progress;
 };
 
-// Streams `source` into a new store at `path` (atomically) and maps it.
-TexelStore buildStore(const io::BtfSource& source, const std::string& path,
-                      const StoreBuildOptions& options = {});
-// Writes an in-memory BTF as a store (tests, generated inputs).
-TexelStore writeStore(const Btf& btf, const std::string& path, std::uint64_t signature = 0,
-                      int reductions = 0);
+// A store file in the making: the header, then the texel-major half values,
+// written to `path`.tmp and renamed to `path` by commit(), so that a crash never
+// leaves a partial store under the final name.
+class StoreWriter {
+ public:
+  StoreWriter(const std::string& path, int width, int height, const Sampling& sampling,
+              std::uint64_t signature, int reductions = 0);
+  ~StoreWriter();
+  StoreWriter(const StoreWriter&) = delete;
+  StoreWriter& operator=(const StoreWriter&) = delete;
+
+  const std::string& path() const;
+  // Thread-safe: `count` halves from value `first` on, where value (t K + k) 3 + c
+  // is channel c of texel t at pair k.
+  void write(std::size_t first, const Imath::half* values, std::size_t count);
+  // Syncs and renames the file into place, and maps it.
+  TexelStore commit();
+
+ private:
+  struct File;
+  std::unique_ptr<File> file_;
+};
 
 // Where caches live: $LOBE_CACHE_DIR, else $XDG_CACHE_HOME/lobe-studio, else
 // ~/.cache/lobe-studio (created on demand).
 std::string cacheDirectory();
-
-// The store of `source` in the cache directory, reused when its signature
-// matches the source's and rebuilt otherwise.
-TexelStore openCachedStore(const io::BtfSource& source, const StoreBuildOptions& options = {});
+// The cache file for `key` (a hash of what it is made from): cacheDirectory()/HEX`suffix`.
+std::string cachePath(std::uint64_t key, const std::string& suffix);
+// Maps the store at `path` into `out` if it exists, is complete and carries
+// `signature`; false otherwise (a damaged file is reported and left to be rebuilt).
+bool openCurrentStore(const std::string& path, std::uint64_t signature, TexelStore& out);
 
 // The pyramid B_0 .. B_Ih of section 5 (Table 1): level Ih is the input, and
 // level i-1 averages 2x2 texels of level i (an odd edge averages what exists)

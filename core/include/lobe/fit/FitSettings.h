@@ -31,7 +31,7 @@ struct FitSettings {
   int maxRounds = 2;             // alternation rounds (mu, xi, lambda, alpha)
   double roundTolerance = 1e-4;  // stop when E falls by less than this fraction in a round
   int blockIterations = 10;      // L-BFGS-B iterations per block and round
-  // After the alternation, all blocks together (our addition, measured in BENCHMARKS.md).
+  // After the alternation, all blocks together (our addition, measured in docs/BENCHMARKS.md).
   int jointIterations = 150;
   // Lobe replacement passes after the fit (TexelFitter::replaceLobes): escapes
   // local minima where a lobe sits in a poor place; each pass costs J joint solves.

@@ -179,10 +179,4 @@ metrics::ErrorSums levelErrorSums(const TexelStore& store, const FitSettings& se
                                   double inputMax, std::size_t bandTexels = 8192,
                                   std::vector<double>* perTexel = nullptr);
 
-// Checkpoint files (project/Container.h): the state, the fit's settings and
-// the input's signature, which readCheckpoint checks.
-void writeCheckpoint(const std::string& path, const HierarchyState& state,
-                     const nlohmann::json& identity);
-HierarchyState readCheckpoint(const std::string& path, const nlohmann::json& identity);
-
 }  // namespace lobe

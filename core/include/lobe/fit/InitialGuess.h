@@ -20,7 +20,7 @@
 // better. The same is run grouped by light, and the better order kept. Extra
 // variates start flat; mu comes from bounded least squares over all pairs, and
 // stage 2 is redone twice against the full model (backfitting). Deterministic.
-// InitialGuess.cpp lists where this departs from the paper.
+// core/src/fit/PaperInitialGuess.cpp lists where this departs from the paper.
 
 #include <cstdint>
 #include <vector>

@@ -2,6 +2,10 @@
 // Numerical guards of the SRBF model, shared by the double reference, the
 // float CPU kernel and (through shaders) the GL backend.
 
+#include <string>
+#include <utility>
+#include <vector>
+
 namespace lobe::model {
 
 // Eq. (12) guard: psi = u / sqrt(|u|^2 + kPsiEpsilon^2) with u = alpha_1 l + alpha_2 v.
@@ -20,5 +24,10 @@ inline constexpr double kExponentMax = 20.0;
 
 // Floor on |xi| when the stored 3-vector is normalised inside the model.
 inline constexpr double kCentreNormMin = 1e-8;
+
+// The guards above as the #define pairs of every shader (LOBE_PSI_EPSILON,
+// LOBE_EXPONENT_MAX, LOBE_CENTRE_NORM_MIN), each value printed so that it reads
+// back as the same double: the one way they reach GLSL, HLSL and Godot shaders.
+std::vector<std::pair<std::string, std::string>> shaderDefines();
 
 }  // namespace lobe::model

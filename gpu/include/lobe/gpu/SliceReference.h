@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "lobe/gpu/ParameterMips.h"
-#include "lobe/gpu/Renderer.h"
+#include "lobe/gpu/RenderTypes.h"
 
 namespace lobe::gpu {
 

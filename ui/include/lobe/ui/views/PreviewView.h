@@ -23,12 +23,8 @@
 class QPainter;
 
 namespace lobe::gpu {
-class GlContext;
-class GlMesh;
-class OffscreenTarget;
-class ParameterTextures;
-class RawBtfTextures;
-class Renderer;
+class MaterialRenderer;
+struct MeasuredData;
 }  // namespace lobe::gpu
 
 namespace lobe::ui {
@@ -80,6 +76,8 @@ class PreviewView : public QOpenGLWidget {
   // The halves of the last frame, tone mapped (null when not rendered).
   QImage fittedFrame() const { return fittedFrame_; }
   QImage rawFrame() const { return rawFrame_; }
+  // True while the measured data is being read (off the paint path).
+  bool measuredLoading() const { return measuredLoading_; }
 
  signals:
   void statusMessage(const QString& text);
@@ -95,6 +93,7 @@ class PreviewView : public QOpenGLWidget {
 
  private:
   void releaseGl();
+  void startMeasuredRead();
   void ensureResources();
   QImage renderHalf(bool raw, int width, int height);
   void paintFrame(QPainter& p, bool split, const QString& fittedNote, const QString& rawNote);
@@ -115,14 +114,15 @@ class PreviewView : public QOpenGLWidget {
   double tiling_ = 2.0;
   gpu::Camera camera_;
 
-  std::unique_ptr<gpu::GlContext> gl_;
-  std::unique_ptr<gpu::ParameterTextures> parameters_;
-  std::unique_ptr<gpu::RawBtfTextures> raw_;
-  std::unique_ptr<gpu::Renderer> renderer3d_;
-  std::unique_ptr<gpu::GlMesh> glMesh_;
-  std::unique_ptr<gpu::OffscreenTarget> target_;
+  // Everything on the GPU, in this widget's context (gpu/MaterialRenderer.h).
+  std::unique_ptr<gpu::MaterialRenderer> scene_;
   MeshKind glMeshKind_ = MeshKind::Sphere;
-  bool parametersDirty_ = true, rawDirty_ = true, rendererDirty_ = true;
+  bool meshUploaded_ = false;
+  bool parametersDirty_ = true, rawDirty_ = true;
+  // The measured data read on a pool thread, until the next paint uploads it.
+  std::shared_ptr<gpu::MeasuredData> measured_;
+  int measuredRequest_ = 0;
+  bool measuredLoading_ = false;
   QTimer parameterThrottle_;
   QString problem_, renderer_, rawProblem_;
   QImage fittedFrame_, rawFrame_;

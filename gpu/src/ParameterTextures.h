@@ -11,17 +11,13 @@
 // render/parameters.glsl reads them. Texel (x, y) of the project is texel (x, y)
 // of every mip: row y = 0 (the top image row) is GL row 0, at v = 0.
 
-#include "lobe/gpu/GlObjects.h"
+#include "GlObjects.h"
 #include "lobe/gpu/ParameterMips.h"
+#include "lobe/gpu/RenderTypes.h"
 
 namespace lobe::gpu {
 
 class GlContext;
-
-enum class TextureFilter {
-  Trilinear,  // GL_LINEAR_MIPMAP_LINEAR: the renderer's default
-  Nearest,    // GL_NEAREST_MIPMAP_NEAREST: texels as stored (tests, "show texels")
-};
 
 class ParameterTextures {
  public:

@@ -11,7 +11,7 @@
 
 #include "lobe/util/Error.h"
 
-namespace lobe::io {
+namespace lobe {
 
 class ByteCursor {
  public:
@@ -82,4 +82,4 @@ class ByteCursor {
   std::uint64_t pos_ = 0;
 };
 
-}  // namespace lobe::io
+}  // namespace lobe

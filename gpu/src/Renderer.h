@@ -18,35 +18,19 @@
 #include <optional>
 #include <span>
 
+#include "GlMesh.h"
+#include "GlProgram.h"
+#include "OffscreenTarget.h"
+#include "ParameterTextures.h"
+#include "RawBtfTextures.h"
 #include "lobe/gpu/Camera.h"
-#include "lobe/gpu/GlMesh.h"
-#include "lobe/gpu/GlProgram.h"
-#include "lobe/gpu/OffscreenTarget.h"
-#include "lobe/gpu/ParameterTextures.h"
-#include "lobe/gpu/RawBtfTextures.h"
+#include "lobe/gpu/RenderTypes.h"
 
 namespace lobe::gpu {
 
-// The values are the shader's LOBE_MODE_* (injected from here).
-enum class RenderMode : int { FilterThenReconstruct = 0, ReconstructThenFilter = 1, RawData = 2 };
-
-const char* toString(RenderMode mode);  // "filter", "reconstruct", "raw"
-
-struct DirectionalLight {
-  Eigen::Vector3f direction{0.0f, 1.0f, 0.0f};   // world, towards the light (normalised on use)
-  Eigen::Vector3f irradiance{1.0f, 1.0f, 1.0f};  // E, RGB
-};
-
-struct RenderOptions {
-  RenderMode mode = RenderMode::FilterThenReconstruct;
-  TextureFilter filter = TextureFilter::Trilinear;  // FilterThenReconstruct and RawData
-  // A fixed (fractional) mip level instead of the hardware's level of detail.
-  std::optional<float> lod;
-};
-
 class Renderer {
  public:
-  static constexpr int kMaxLights = 8;
+  static constexpr int kMaxLights = kMaxDirectionalLights;
   // Either source may be null; rendering a mode without its source throws GpuError.
   Renderer(GlContext& context, const ParameterTextures* parameters, const RawBtfTextures* raw);
   ~Renderer();

@@ -1,4 +1,4 @@
-#include "lobe/fit/FitResult.h"
+#include "lobe/project/FitResult.h"
 
 #include "lobe/metrics/Metrics.h"
 #include "lobe/util/Error.h"

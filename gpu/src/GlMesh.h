@@ -2,7 +2,7 @@
 // A Mesh on the GPU: vertex and index buffers and the vertex array that feeds the
 // scene shader's attributes (render/scene.vert, locations 0..3).
 
-#include "lobe/gpu/GlObjects.h"
+#include "GlObjects.h"
 #include "lobe/gpu/Mesh.h"
 
 namespace lobe::gpu {

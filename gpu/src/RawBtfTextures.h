@@ -9,14 +9,16 @@
 // NVIDIA), below UBO2003's 6561 pairs, so the pairs are split into pages of at most
 // that many layers: pair k is layer k % pageLayers of page k / pageLayers.
 
+#include <functional>
 #include <memory>
 #include <vector>
 
+#include "GlObjects.h"
+#include "GlProgram.h"
+#include "ParameterTextures.h"
 #include "lobe/btf/Sampling.h"
-#include "lobe/gpu/GlObjects.h"
-#include "lobe/gpu/GlProgram.h"
+#include "lobe/gpu/MaterialRenderer.h"
 #include "lobe/gpu/NearestDirections.h"
-#include "lobe/gpu/ParameterTextures.h"
 
 namespace lobe::io {
 class BtfSource;
@@ -32,6 +34,8 @@ class RawBtfTextures {
   // GpuError if the driver cannot hold it, InputError for unreadable data.
   // `maxPageLayers` (0: the driver's limit) lets tests exercise several pages.
   RawBtfTextures(GlContext& context, const io::BtfSource& source, int maxPageLayers = 0);
+  // The same from data read beforehand (on another thread, MeasuredData::read).
+  RawBtfTextures(GlContext& context, const MeasuredData& data, int maxPageLayers = 0);
 
   int width() const { return width_; }
   int height() const { return height_; }
@@ -47,6 +51,11 @@ class RawBtfTextures {
   void bind(TextureFilter filter, bool repeat) const;
 
  private:
+  // Pair k as width x height RGB floats.
+  using PairReader = std::function<void(int k, float* rgb)>;
+  RawBtfTextures(GlContext& context, int width, int height, const Sampling& sampling,
+                 const PairReader& readPair, int maxPageLayers);
+
   int width_ = 0, height_ = 0, pageLayers_ = 0;
   Sampling sampling_;
   std::unique_ptr<NearestDirections> lights_, views_;

@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "lobe/gpu/GlObjects.h"
+#include "GlObjects.h"
 
 namespace lobe::gpu {
 

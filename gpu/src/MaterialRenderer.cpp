@@ -1,0 +1,154 @@
+#include "lobe/gpu/MaterialRenderer.h"
+
+#include <epoxy/gl.h>
+
+#include "GlMesh.h"
+#include "OffscreenTarget.h"
+#include "ParameterTextures.h"
+#include "RawBtfTextures.h"
+#include "Renderer.h"
+#include "lobe/gpu/GlContext.h"
+#include "lobe/io/BtfSource.h"
+
+namespace lobe::gpu {
+
+MeasuredData MeasuredData::read(const io::BtfSource& source) {
+  MeasuredData d;
+  d.width = source.width();
+  d.height = source.height();
+  d.sampling = source.sampling();
+  const std::size_t n = std::size_t(d.width) * std::size_t(d.height) * 3;
+  d.rgb.resize(n * std::size_t(source.pairCount()));
+  std::vector<float> pair(n);
+  for (int k = 0; k < source.pairCount(); ++k) {
+    source.readPair(k, pair.data());
+    Imath::half* dst = d.rgb.data() + std::size_t(k) * n;
+    for (std::size_t i = 0; i < n; ++i) dst[i] = Imath::half(pair[i]);
+  }
+  return d;
+}
+
+// Declared in the order they must go: the context last.
+struct MaterialRenderer::Gpu {
+  std::unique_ptr<GlContext> context;
+  std::unique_ptr<ParameterTextures> parameters;
+  std::unique_ptr<RawBtfTextures> measured;
+  std::unique_ptr<Renderer> renderer;  // null when a source changed since it was made
+  std::unique_ptr<GlMesh> mesh;
+  std::unique_ptr<OffscreenTarget> target;
+
+  Renderer& current() {
+    if (!renderer)
+      renderer = std::make_unique<Renderer>(*context, parameters.get(), measured.get());
+    return *renderer;
+  }
+  const OffscreenTarget& targetOf(int width, int height) {
+    if (!target || target->width() != width || target->height() != height)
+      target = std::make_unique<OffscreenTarget>(*context, width, height);
+    return *target;
+  }
+};
+
+MaterialRenderer::MaterialRenderer(std::unique_ptr<Gpu> gpu) : gpu_(std::move(gpu)) {}
+
+MaterialRenderer::~MaterialRenderer() {
+  if (!gpu_) return;
+  // GL objects before the context that holds them.
+  gpu_->target.reset();
+  gpu_->mesh.reset();
+  gpu_->renderer.reset();
+  gpu_->measured.reset();
+  gpu_->parameters.reset();
+}
+
+std::unique_ptr<MaterialRenderer> MaterialRenderer::headless() {
+  auto gpu = std::make_unique<Gpu>();
+  gpu->context = GlContext::createHeadless();
+  return std::unique_ptr<MaterialRenderer>(new MaterialRenderer(std::move(gpu)));
+}
+
+std::unique_ptr<MaterialRenderer> MaterialRenderer::onCurrentContext() {
+  auto gpu = std::make_unique<Gpu>();
+  gpu->context = GlContext::adoptCurrent();
+  return std::unique_ptr<MaterialRenderer>(new MaterialRenderer(std::move(gpu)));
+}
+
+std::string MaterialRenderer::glRenderer() const {
+  return gpu_->context->renderer();
+}
+std::string MaterialRenderer::glVersion() const {
+  return gpu_->context->version();
+}
+
+void MaterialRenderer::setParameters(const ParameterMips* mips) {
+  gpu_->renderer.reset();
+  gpu_->parameters.reset();
+  if (mips) gpu_->parameters = std::make_unique<ParameterTextures>(*gpu_->context, *mips);
+}
+
+void MaterialRenderer::setMeasured(const io::BtfSource& source) {
+  gpu_->renderer.reset();
+  gpu_->measured.reset();
+  gpu_->measured = std::make_unique<RawBtfTextures>(*gpu_->context, source);
+}
+
+void MaterialRenderer::setMeasured(const MeasuredData& data) {
+  gpu_->renderer.reset();
+  gpu_->measured.reset();
+  gpu_->measured = std::make_unique<RawBtfTextures>(*gpu_->context, data);
+}
+
+void MaterialRenderer::clearMeasured() {
+  gpu_->renderer.reset();
+  gpu_->measured.reset();
+}
+
+bool MaterialRenderer::hasParameters() const {
+  return gpu_->parameters != nullptr;
+}
+bool MaterialRenderer::hasMeasured() const {
+  return gpu_->measured != nullptr;
+}
+
+void MaterialRenderer::setMesh(const Mesh& mesh) {
+  gpu_->mesh = std::make_unique<GlMesh>(*gpu_->context, mesh);
+}
+
+void MaterialRenderer::prepare() {
+  if (gpu_->parameters || gpu_->measured) gpu_->current().prepare();
+}
+
+std::vector<float> MaterialRenderer::renderSlice(int width, int height, const Eigen::Vector3f& l,
+                                                 const Eigen::Vector3f& v,
+                                                 const RenderOptions& options) {
+  const OffscreenTarget& target = gpu_->targetOf(width, height);
+  gpu_->current().renderSlice(target, l, v, options);
+  return target.readRgb();
+}
+
+std::vector<float> MaterialRenderer::renderScene(int width, int height, const Camera& camera,
+                                                 std::span<const DirectionalLight> lights,
+                                                 const RenderOptions& options,
+                                                 const Eigen::Vector2f& uvTiling) {
+  if (!gpu_->mesh) throw GpuError("render: no mesh was set for the scene");
+  const OffscreenTarget& target = gpu_->targetOf(width, height);
+  gpu_->current().renderScene(target, *gpu_->mesh, camera, lights, options, uvTiling);
+  return target.readRgb();
+}
+
+void MaterialRenderer::discardPendingErrors() const {
+  while (glGetError() != GL_NO_ERROR) {
+  }
+}
+
+void MaterialRenderer::restoreHostState(unsigned framebuffer, int width, int height) const {
+  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer);
+  glBindVertexArray(0);
+  glUseProgram(0);
+  glDisable(GL_DEPTH_TEST);
+  glDisable(GL_CULL_FACE);
+  glActiveTexture(GL_TEXTURE0);
+  glViewport(0, 0, width, height);
+}
+
+}  // namespace lobe::gpu
