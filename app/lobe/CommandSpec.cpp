@@ -89,7 +89,7 @@ std::vector<CommandSpec> makeSpecs() {
            {"--finest-passes", "N",
             "passes at the finest level, 0 = --passes" + dflt(h.finestPasses)},
            {"--fine-iterations", "N",
-            "joint L-BFGS-B iterations per texel on the large levels" +
+            "joint L-BFGS-B iterations per texel on the large levels, x J/8 above J = 8" +
                 dflt(h.fineEffort.jointIterations)},
            {"--fine-lm-iterations", "N",
             "Levenberg-Marquardt iterations per texel on the large levels" +

@@ -1,4 +1,4 @@
-// The main window's shell (issue 6, item 1): docked panels and their layout in
+// The main window's shell: docked panels and their layout in
 // QSettings, panels added from outside, recent files, drag and drop, the
 // shortcuts, and the lobe-studio binary's command line (--help, no display).
 

@@ -1,4 +1,4 @@
-// The 3D preview renders under Xvfb (issue 6, item 6): in the widget's own GL
+// The 3D preview renders under Xvfb: in the widget's own GL
 // 4.3 core context, the fitted material on each mesh and the measured data
 // beside it come out lit (not black), light handles move the light, and a
 // real fit looks like its data: the two halves' mean colours agree.

@@ -1,4 +1,4 @@
-// Project files through the main window (issue 6, item 7): save and reopen give
+// Project files through the main window: save and reopen give
 // an identical project (parameters bit for bit, every level, settings, input,
 // report, history), for a real fit made by the CLI and for known parameters;
 // autosave writes a loadable project atomically and a crashed session offers

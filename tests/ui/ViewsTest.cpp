@@ -1,4 +1,4 @@
-// The BTF view and the slice views show core's values (issue 6): @default is
+// The BTF view and the slice views show core's values: @default is
 // opened through the main window, a texel picked, and every number a view
 // reports or draws is checked against the store (raw rho) and
 // model::evaluate (fitted rho^) computed here, independently of the views.

@@ -97,6 +97,19 @@ void HierarchySettings::validate() const {
 
 namespace {
 
+// The large levels' joint iterations are set for J <= kFineEffortLobes and grow in
+// proportion above it: a J = 16 texel has twice the unknowns of a J = 8 one, and
+// with the J = 8 budget its fit stopped far from converged (docs/BENCHMARKS.md,
+// "More lobes and the large levels' effort").
+constexpr int kFineEffortLobes = 8;
+
+TexelFitter::Effort fineEffortFor(TexelFitter::Effort effort, int lobes) {
+  if (lobes > kFineEffortLobes)
+    effort.jointIterations =
+        (effort.jointIterations * lobes + kFineEffortLobes - 1) / kFineEffortLobes;
+  return effort;
+}
+
 // Rows per band: whole rows, at least one, about bandTexels texels.
 int bandRows(const TexelStore& s, std::size_t bandTexels) {
   return int(
@@ -495,7 +508,7 @@ bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
   const bool full = st.texelCount() <= h_.fullEffortTexels;
   const TexelFitter::Effort effort =
       full ? TexelFitter::Effort{fit_.maxRounds, fit_.jointIterations, fit_.lmIterations}
-           : h_.fineEffort;
+           : fineEffortFor(h_.fineEffort, fit_.lobes);
   const int rows = bandRows(st, h_.bandTexels);
   const int bands = (H + rows - 1) / rows;
   double weightSum = 0.0;

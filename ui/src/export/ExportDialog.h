@@ -1,5 +1,5 @@
 #pragma once
-// The export dialog (issue 6, item 8): `lobe export` (export/Exporter.h) for
+// The export dialog: `lobe export` (export/Exporter.h) for
 // the open project: a preset, an optional scene profile and an output folder.
 // The export runs on a worker thread with a copy of the project; the report
 // (files, bytes and SE ratio before and after pruning) is shown when it ends.

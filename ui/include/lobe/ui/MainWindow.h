@@ -1,6 +1,6 @@
 #pragma once
-// lobe-studio's main window (issue 6): the BTF view in the centre, the slice
-// views, the 3D preview and the other engineers' panels (fit, error map, lobe
+// lobe-studio's main window: the BTF view in the centre, the slice
+// views, the 3D preview and the panels (fit, error map, lobe
 // editor) as docks whose layout is kept in QSettings; the File menu (open a
 // project or any INPUT the CLI takes, recent files, save, save as, export),
 // drag and drop, shortcuts, the About box; error dialogs that name the file and

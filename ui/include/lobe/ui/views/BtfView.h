@@ -1,5 +1,5 @@
 #pragma once
-// The BTF view (issue 6): the texture at the chosen (light, view) pair, as
+// The BTF view: the texture at the chosen (light, view) pair, as
 // measured, fitted (rho^ of Eq. (8)/(11) per texel) or their difference x N
 // (the paper's Fig. 2), through the document's exposure and gamma. Two small
 // hemisphere pickers choose the pair. A click picks a texel, a drag selects a

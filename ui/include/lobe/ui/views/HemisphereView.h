@@ -1,5 +1,5 @@
 #pragma once
-// One slice of the picked texel's ABRDF over a hemisphere (issue 6, slice
+// One slice of the picked texel's ABRDF over a hemisphere (slice
 // views): over the light hemisphere for the chosen view (role Light), or over
 // the view hemisphere for the chosen light (role View). It shows the measured
 // samples (as points or as Voronoi cells, i.e. each disc pixel coloured by its

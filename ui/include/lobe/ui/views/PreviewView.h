@@ -1,5 +1,5 @@
 #pragma once
-// The 3D preview (issue 6): the fitted material on a plane, sphere or cloth,
+// The 3D preview: the fitted material on a plane, sphere or cloth,
 // drawn by gpu::Renderer (section 6.3) in the widget's own OpenGL 4.3 core
 // context (adopted with gpu::GlContext::adoptCurrent), optionally beside the
 // measured data rendered the same way (RenderMode::RawData). Drag orbits the

@@ -1,5 +1,5 @@
 #pragma once
-// The slice views of the picked texel (issue 6): the ABRDF over the light
+// The slice views of the picked texel: the ABRDF over the light
 // hemisphere for the chosen view and over the view hemisphere for the chosen
 // light, each as measured | fitted | difference discs (HemisphereView), the
 // great-circle plot through both directions and the texel's SE ratio.
