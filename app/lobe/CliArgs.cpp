@@ -76,12 +76,20 @@ long Args::integer(const std::string& k, long def, long lo, long hi) const {
 }
 
 double Args::number(const std::string& k, double def) const {
+  const double r = signedNumber(k, def);
+  if (r < 0)
+    throw InputError(command_ + "option " + k + " expects a non-negative number, got '" + get(k) +
+                     "'");
+  return r;
+}
+
+double Args::signedNumber(const std::string& k, double def) const {
   if (!has(k)) return def;
   const std::string v = get(k);
   char* end = nullptr;
   const double r = std::strtod(v.c_str(), &end);
-  if (v.empty() || *end || !std::isfinite(r) || r < 0)
-    throw InputError(command_ + "option " + k + " expects a non-negative number, got '" + v + "'");
+  if (v.empty() || *end || !std::isfinite(r))
+    throw InputError(command_ + "option " + k + " expects a number, got '" + v + "'");
   return r;
 }
 

@@ -40,6 +40,8 @@ class Args {
   long integer(const std::string& k, long def, long lo, long hi) const;
   // The option's finite non-negative number, or def when it is absent.
   double number(const std::string& k, double def) const;
+  // The option's finite number of either sign, or def when it is absent.
+  double signedNumber(const std::string& k, double def) const;
   const std::vector<std::string>& positional() const { return positional_; }
   // The one positional argument; `what` names it in the message ("INPUT").
   std::string onlyPositional(const char* what) const;

@@ -95,7 +95,7 @@ std::vector<CommandSpec> makeSpecs() {
             "Levenberg-Marquardt iterations per texel on the large levels" +
                 dflt(h.fineEffort.lmIterations)},
            {"--polish", "FRACTION",
-            "Levenberg-Marquardt polish of the worst fraction of each level" +
+            "Levenberg-Marquardt end game for the fraction of each level with the largest error" +
                 dflt(h.polishFraction)},
            {"--polish-iterations", "N", "iterations of that polish" + dflt(h.polishIterations)},
            {"--polish-stride", "S",
@@ -103,7 +103,8 @@ std::vector<CommandSpec> makeSpecs() {
            {"--rescue", "FRACTION",
             "refit the worst fraction from the texel's own initial guess" + dflt(h.rescueFraction)},
            {"--no-align", "", "do not permute a rescued texel's lobes into its neighbours' order"},
-           {"--lambda-max", "L", "the bandwidth bound" + dflt(f.lambdaMax)},
+           {"--lambda-min", "L", "the lower bandwidth bound" + dflt(f.lambdaMin)},
+           {"--lambda-max", "L", "the upper bandwidth bound" + dflt(f.lambdaMax)},
            {"--resume", "", "continue from the project's checkpoint"},
            {"--from", "PROJECT", "add lobes to an earlier fit"},
            {"--backend", "B", "gradient backend: cpu, gl or auto (cpu)", "cpu gl auto"},

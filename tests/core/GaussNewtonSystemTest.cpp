@@ -184,5 +184,25 @@ TEST(GaussNewtonSystem, SubsampledHessianIsTheSubsampleTimesTheStride) {
   }
 }
 
+// gaussNewtonMatrix visits only the subsampled pairs and forms H alone: the same
+// matrix, bit for bit, as gaussNewtonSystem's at the same stride.
+TEST(GaussNewtonSystem, MatrixAloneIsTheSystemsMatrix) {
+  const ParameterLayout L{3, 3};
+  const Sampling S = testing::randomSampling(9, 8, 85.0, 6);
+  const Btf btf = testing::randomBtf(2, S, 6);
+  const auto x = testing::randomParameters(L, 21, 0.5, 6.0);
+  std::vector<int> free;
+  for (int i = 0; i < L.alphaOffset(); ++i) free.push_back(i);  // fixed alphas
+  for (const int s : {1, 3, 8}) {
+    Eigen::MatrixXd H, Hsystem;
+    Eigen::VectorXd g;
+    gaussNewtonSystem(btf, 1, L, x.data(), free, Hsystem, g, s);
+    gaussNewtonMatrix(btf, 1, L, x.data(), free, H, s);
+    ASSERT_EQ(H.rows(), int(free.size()));
+    EXPECT_TRUE(H == Hsystem) << "stride " << s << ": max difference "
+                              << (H - Hsystem).cwiseAbs().maxCoeff();
+  }
+}
+
 }  // namespace
 }  // namespace lobe

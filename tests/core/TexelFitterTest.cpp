@@ -276,5 +276,56 @@ TEST(TexelFitter, PolishWithThePriorMinimisesTheFullObjective) {
   EXPECT_LT(distanceToPull(withPrior), distanceToPull(without));
 }
 
+// The polish with E, g and the trial points from the backend (Effort::lmOnBackend,
+// the hierarchy's targeted polish) against the polish in double over all pairs,
+// from the truth with perturbed centres. With a double backend it takes the same
+// steps; with the float kernel it converges as far (the kernel's sums are double
+// per chunk); a Gauss-Newton matrix from every 4th pair converges more slowly
+// but still removes most of the error.
+TEST(TexelFitter, PolishOnTheBackendConvergesLikeTheReferencePolish) {
+  Recovery r;
+  const ParameterLayout& L = r.L;
+  std::vector<double> start;
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  for (const auto& truth : r.truths)
+    for (int i = 0; i < L.size(); ++i)
+      start.push_back(truth[i] + (i >= L.xiOffset() && i < L.lambdaOffset() ? noise(rng) : 0.0));
+  const std::vector<int> texels = allTexels(r.btf);
+  auto polished = [&](Precision precision, bool onBackend, int stride) {
+    CpuGradientBackend backend(precision);
+    TexelFitter fitter(backend, r.btf, r.settings);
+    std::vector<double> x = start;
+    TexelFitter::Effort e;
+    e.rounds = 0;
+    e.jointIterations = 0;
+    e.lmIterations = 15;
+    e.lmHessianStride = stride;
+    e.lmOnBackend = onBackend;
+    fitter.refine(texels, x, e);
+    return x;
+  };
+  const std::vector<double> reference = polished(Precision::Double, false, 1);
+  const std::vector<double> doubleKernel = polished(Precision::Double, true, 1);
+  const std::vector<double> floatKernel = polished(Precision::Float, true, 1);
+  const std::vector<double> subsampled = polished(Precision::Float, true, 4);
+  for (int t : texels) {
+    const double s0 = seRatioPercent(L, r.btf, start, t);
+    const double sRef = seRatioPercent(L, r.btf, reference, t);
+    const double sDouble = seRatioPercent(L, r.btf, doubleKernel, t);
+    const double sFloat = seRatioPercent(L, r.btf, floatKernel, t);
+    const double sSub = seRatioPercent(L, r.btf, subsampled, t);
+    if (std::getenv("LOBE_TEST_VERBOSE"))
+      std::printf(
+          "texel %d: start %.3g%%, reference %.3g%%, double kernel %.3g%%, float %.3g%%, "
+          "float with stride 4 %.3g%%\n",
+          t, s0, sRef, sDouble, sFloat, sSub);
+    EXPECT_LT(sRef, 1e-5 * s0) << "texel " << t;
+    EXPECT_NEAR(sDouble, sRef, 1e-6 * s0) << "texel " << t;
+    EXPECT_LT(sFloat, 1e-5 * s0) << "texel " << t;
+    EXPECT_LT(sSub, 0.1 * s0) << "texel " << t;
+  }
+}
+
 }  // namespace
 }  // namespace lobe

@@ -17,9 +17,13 @@ namespace lobe {
 // So the local-local block is (sum_k d d^T) scaled blockwise by
 // M_jj' = sum_c mu_jc mu_j'c: one rank update of the lobe-local vector instead
 // of three of the whole row, about 4x fewer operations for J = 8, Np = 3.
-double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, const double* x,
-                         const std::vector<int>& free, Eigen::MatrixXd& Hfree,
-                         Eigen::VectorXd& gfree, int hessianStride) {
+namespace {
+
+// withGradient false: H alone, from the subsampled pairs only (E and g are not
+// formed, and the pairs outside the subsample are not visited).
+double assemble(const Btf& btf, int texel, const ParameterLayout& L, const double* x,
+                const std::vector<int>& free, Eigen::MatrixXd& Hfree, Eigen::VectorXd* gfree,
+                int hessianStride) {
   using Eigen::MatrixXd;
   using Eigen::Vector3d;
   using Eigen::VectorXd;
@@ -42,33 +46,53 @@ double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, co
   for (int j = 0; j < J; ++j)
     for (int c = 0; c < 3; ++c) mu(j, c) = x[L.mu(j, c)];
 
+  // The pairs of the Hessian's subsample are gathered in chunks of kChunk rows,
+  // and every block of H is a product of chunk matrices: the lobe-local vectors
+  // d (D), the lobe values sqrt(w) G_j (Gm) and, per channel c, the alpha rows
+  // a_c (Ac[c]). The alpha-local block sum_c sum_j mu_jc a_c d_j^T is formed
+  // from the per-channel products Ac[c]^T D at the end, since mu is constant.
   constexpr int kChunk = 128;
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> D(kChunk, nLocal),
-      Gm(kChunk, J);
+  using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  RowMatrix D(kChunk, nLocal), Gm(kChunk, J);
+  RowMatrix Ac[3] = {RowMatrix(kChunk, nAlpha), RowMatrix(kChunk, nAlpha),
+                     RowMatrix(kChunk, nAlpha)};
   MatrixXd SDD = MatrixXd::Zero(nLocal, nLocal), GG = MatrixXd::Zero(J, J),
            GD = MatrixXd::Zero(J, nLocal);
-  MatrixXd AA = MatrixXd::Zero(nAlpha, nAlpha), AD = MatrixXd::Zero(nAlpha, nLocal);
-  MatrixXd AG = MatrixXd::Zero(nAlpha, 3 * J);  // alpha x mu(j, c)
+  MatrixXd AA = MatrixXd::Zero(nAlpha, nAlpha);
+  MatrixXd AcD[3], AcG[3];  // per channel: sum a_c d^T (nAlpha x nLocal), sum a_c G^T
+  for (int c = 0; c < 3; ++c) {
+    AcD[c] = MatrixXd::Zero(nAlpha, nLocal);
+    AcG[c] = MatrixXd::Zero(nAlpha, J);
+  }
   VectorXd gMu = VectorXd::Zero(3 * J), gLocal = VectorXd::Zero(nLocal),
            gAlpha = VectorXd::Zero(nAlpha);
   double E = 0.0;
 
   std::vector<Vector3d> psi(Np), u(Np);
+  std::vector<double> invS(Np);
   std::vector<double> G(J);
   std::vector<char> live(J);
   MatrixXd A(J, nAlpha);  // per sample: sqrt(w) G_j dE_j/dalpha
   Eigen::Matrix<double, Eigen::Dynamic, 3> aRows(nAlpha, 3);
-  MatrixXd W(J, nAlpha);
   int m = 0;
   auto flush = [&] {
     if (m == 0) return;
-    SDD.selfadjointView<Eigen::Lower>().rankUpdate(D.topRows(m).transpose());
-    GG.noalias() += Gm.topRows(m).transpose() * Gm.topRows(m);
-    GD.noalias() += Gm.topRows(m).transpose() * D.topRows(m);
+    const auto Dm = D.topRows(m);
+    const auto Gc = Gm.topRows(m);
+    SDD.selfadjointView<Eigen::Lower>().rankUpdate(Dm.transpose());
+    GG.noalias() += Gc.transpose() * Gc;
+    GD.noalias() += Gc.transpose() * Dm;
+    for (int c = 0; c < 3; ++c) {
+      const auto a = Ac[c].topRows(m);
+      AA.noalias() += a.transpose() * a;
+      AcD[c].noalias() += a.transpose() * Dm;
+      AcG[c].noalias() += a.transpose() * Gc;
+    }
     m = 0;
   };
   const int stride = std::max(1, hessianStride);
-  for (int k = 0; k < K; ++k) {
+  const bool withGradient = gfree != nullptr;
+  for (int k = 0; k < K; k += withGradient ? 1 : stride) {
     // Pairs outside the Hessian's subsample add to E and g only.
     const bool inH = k % stride == 0;
     const Vector3d& l = S.light(k).w;
@@ -77,6 +101,8 @@ double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, co
     for (int v = 0; v < Np; ++v) {
       u[v] = x[L.alpha(v, 0)] * l + x[L.alpha(v, 1)] * vv;
       psi[v] = model::psi(x[L.alpha(v, 0)], x[L.alpha(v, 1)], l, vv);
+      // dpsi/du = (I - psi psi^T) / s, s = sqrt(|u|^2 + eps^2) (Eq. 12 guard).
+      invS[v] = 1.0 / std::sqrt(u[v].squaredNorm() + model::kPsiEpsilon * model::kPsiEpsilon);
     }
     Vector3d model = Vector3d::Zero();
     for (int j = 0; j < J; ++j) {
@@ -86,9 +112,11 @@ double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, co
       G[j] = std::exp(std::min(e, model::kExponentMax));
       model += mu.row(j).transpose() * G[j];
     }
-    Vector3d r;
-    for (int c = 0; c < 3; ++c) r[c] = sw * (model[c] - rho[3 * k + c]);
-    E += r.squaredNorm();
+    Vector3d r = Vector3d::Zero();
+    if (withGradient) {
+      for (int c = 0; c < 3; ++c) r[c] = sw * (model[c] - rho[3 * k + c]);
+      E += r.squaredNorm();
+    }
 
     // Lobe-local derivatives d (channel-free) and the alpha derivatives A_j.
     auto d = D.row(m);
@@ -107,38 +135,36 @@ double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, co
         d[base + 2] = dXi[2];
         d[base + 3] = a * (dot - 1.0);
         if (a == 0.0) continue;
-        // dpsi/du = (I - psi psi^T) / s, s = sqrt(|u|^2 + eps^2) (Eq. 12 guard).
-        const double s = std::sqrt(u[v].squaredNorm() + model::kPsiEpsilon * model::kPsiEpsilon);
         const Vector3d q = a * lambda * xiHat[jn];
-        const Vector3d dU = (q - psi[v] * psi[v].dot(q)) / s;
+        const Vector3d dU = (q - psi[v] * psi[v].dot(q)) * invS[v];
         A(j, 2 * v) = dU.dot(l);
         A(j, 2 * v + 1) = dU.dot(vv);
       }
     }
     // Per-channel alpha rows a_c and the lobe weights of the alpha-local block.
     aRows.noalias() = A.transpose() * mu;  // nAlpha x 3
-    if (inH) {
-      AA.noalias() += aRows * aRows.transpose();
-      W.noalias() = mu * aRows.transpose();  // J x nAlpha: sum_c mu_jc a_c,i
-      for (int j = 0; j < J; ++j)
-        for (int i = 0; i < nAlpha; ++i) {
-          const double w = W(j, i);
-          if (w != 0.0) AD.block(i, j * perLobe, 1, perLobe) += w * d.segment(j * perLobe, perLobe);
-        }
-      for (int j = 0; j < J; ++j)
-        for (int c = 0; c < 3; ++c) AG.col(3 * j + c) += aRows.col(c) * Gm(m, j);
-    }
+    if (inH)
+      for (int c = 0; c < 3; ++c) Ac[c].row(m) = aRows.col(c).transpose();
     // Gradient J^T r.
-    for (int j = 0; j < J; ++j) {
+    for (int j = 0; withGradient && j < J; ++j) {
       for (int c = 0; c < 3; ++c) gMu[3 * j + c] += r[c] * Gm(m, j);
       gLocal.segment(j * perLobe, perLobe) +=
           mu.row(j).dot(r) * d.segment(j * perLobe, perLobe).transpose();
     }
-    gAlpha += aRows * r;
+    if (withGradient) gAlpha += aRows * r;
     if (inH && ++m == kChunk) flush();
   }
   flush();
   SDD.triangularView<Eigen::StrictlyUpper>() = SDD.transpose();
+  // The alpha rows against the lobe-local ones: sum_c mu_jc (sum a_c d_j^T), and
+  // against mu(j, c): sum a_c G_j.
+  MatrixXd AD(nAlpha, nLocal), AG(nAlpha, 3 * J);
+  for (int j = 0; j < J; ++j) {
+    const auto block = [&](int c) { return AcD[c].middleCols(j * perLobe, perLobe); };
+    AD.middleCols(j * perLobe, perLobe) =
+        mu(j, 0) * block(0) + mu(j, 1) * block(1) + mu(j, 2) * block(2);
+    for (int c = 0; c < 3; ++c) AG.col(3 * j + c) = AcG[c].col(j);
+  }
   // The subsample stands for all K pairs.
   if (stride > 1)
     for (MatrixXd* b : {&SDD, &GG, &GD, &AA, &AD, &AG}) *b *= double(stride);
@@ -186,12 +212,25 @@ double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, co
   }
   const int nf = int(free.size());
   Hfree.resize(nf, nf);
-  gfree.resize(nf);
+  if (gfree) gfree->resize(nf);
   for (int a = 0; a < nf; ++a) {
-    gfree[a] = g[free[a]];
+    if (gfree) (*gfree)[a] = g[free[a]];
     for (int b = 0; b < nf; ++b) Hfree(a, b) = H(free[a], free[b]);
   }
   return E;
+}
+
+}  // namespace
+
+double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, const double* x,
+                         const std::vector<int>& free, Eigen::MatrixXd& H, Eigen::VectorXd& g,
+                         int hessianStride) {
+  return assemble(btf, texel, L, x, free, H, &g, hessianStride);
+}
+
+void gaussNewtonMatrix(const Btf& btf, int texel, const ParameterLayout& L, const double* x,
+                       const std::vector<int>& free, Eigen::MatrixXd& H, int hessianStride) {
+  assemble(btf, texel, L, x, free, H, nullptr, hessianStride);
 }
 
 }  // namespace lobe

@@ -681,9 +681,14 @@ bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
         FitObserver polishObserver;
         polishObserver.progress = [&](const FitStatus& f) { report("polish: " + f.stage); };
         polishObserver.cancelled = o.cancelled;
-        const FitOutcome po =
-            fitter.refine(chosen, local, {0, 0, h_.polishIterations, h_.polishHessianStride, true},
-                          polishObserver);
+        TexelFitter::Effort polishEffort;
+        polishEffort.rounds = 0;
+        polishEffort.jointIterations = 0;
+        polishEffort.lmIterations = h_.polishIterations;
+        polishEffort.lmHessianStride = h_.polishHessianStride;
+        polishEffort.lmWithPrior = true;
+        polishEffort.lmOnBackend = true;
+        const FitOutcome po = fitter.refine(chosen, local, polishEffort, polishObserver);
         if (po.cancelled) {
           restoreBand();
           return false;

@@ -82,6 +82,8 @@ json FitJob::identity() const {
       {"joint_iterations", s.jointIterations},
       {"lm_iterations", s.lmIterations},
       {"replace_passes", s.replacementPasses},
+      {"lambda_min", s.lambdaMin},
+      {"lambda_max", s.lambdaMax},
       {"init", s.initialGuess == InitialGuessMethod::Paper ? "paper" : "greedy"}};
   return {{"input_signature", hex64(spec_.inputSignature)},
           {"settings", settings},

@@ -22,4 +22,10 @@ double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& layou
                          const std::vector<int>& free, Eigen::MatrixXd& H, Eigen::VectorXd& g,
                          int hessianStride = 1);
 
+// H alone, the same matrix as gaussNewtonSystem's with the same stride, from the
+// subsampled pairs only: about s times cheaper, for a polish that takes E and g
+// from the GradientBackend's kernel instead.
+void gaussNewtonMatrix(const Btf& btf, int texel, const ParameterLayout& layout, const double* x,
+                       const std::vector<int>& free, Eigen::MatrixXd& H, int hessianStride);
+
 }  // namespace lobe

@@ -54,15 +54,17 @@ struct HierarchySettings {
   // Before each solve, try the neighbours' (and in pass 1 the parents')
   // parameters as starts (TexelFitter::chooseStart).
   bool candidates = true;
-  // Targeted effort (measured in docs/BENCHMARKS.md). In every pass of a level
-  // of more than fullEffortTexels texels, after the solve, the polishFraction
-  // of each colour class with the largest E_err get polishIterations of the
-  // Levenberg-Marquardt polish on E_err + E_addl (the prior included: on E_err
-  // alone the polish leaves the smooth basin and filtered rendering breaks),
-  // with its Gauss-Newton matrix from every polishHessianStride-th pair.
-  double polishFraction = 0.0;
-  int polishIterations = 5;
-  int polishHessianStride = 1;
+  // The end game (measured in docs/BENCHMARKS.md). In every pass of a level of
+  // more than fullEffortTexels texels, after the solve, the polishFraction of
+  // each colour class with the largest E_err (all of it by default) get
+  // polishIterations of the Levenberg-Marquardt polish on E_err + E_addl (the
+  // prior included: on E_err alone the polish leaves the smooth basin and
+  // filtered rendering breaks), with E, its gradient and the trial points from
+  // the backend's kernel and the Gauss-Newton matrix from every
+  // polishHessianStride-th pair (TexelFitter::Effort::lmOnBackend).
+  double polishFraction = 1.0;
+  int polishIterations = 10;
+  int polishHessianStride = 8;
   // In the first pass of such a level, the rescueFraction with the largest
   // E_err are also fitted from their own initial guess (section 6.1) with the
   // full per-texel effort, and keep the better fit, in the lobe order of the

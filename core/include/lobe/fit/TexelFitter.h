@@ -75,6 +75,11 @@ class TexelFitter {
     // The polish minimises E_err + E_addl (Eq. 9) when a prior is set, instead
     // of E_err alone.
     bool lmWithPrior = false;
+    // The polish's E, gradient and trial points from the backend's kernel (the
+    // float CPU kernel by default) and only its Gauss-Newton matrix from the double
+    // reference over the subsampled pairs, instead of everything in double over all
+    // pairs: far cheaper, with the precision of the kernel.
+    bool lmOnBackend = false;
   };
   FitOutcome refine(const std::vector<int>& texels, std::vector<double>& params, Effort effort,
                     const FitObserver& observer = {});
@@ -115,12 +120,13 @@ class TexelFitter {
                     std::vector<double>& E, const FitObserver& observer,
                     std::chrono::steady_clock::time_point start, FitOutcome& total);
 
-  // Levenberg-Marquardt on all free parameters, per texel, in double (the
-  // Gauss-Newton system is assembled on the CPU from the texel's data).
+  // Levenberg-Marquardt on all free parameters, the texels in lockstep; the
+  // Gauss-Newton matrix is assembled in double on the CPU from the texel's data,
+  // E and g likewise or (onBackend) by the backend.
   void polish(const std::vector<int>& texels, std::vector<double>& params,
               std::vector<double>& errors, const FitObserver& observer,
               std::chrono::steady_clock::time_point start, int iterations, int hessianStride = 1,
-              bool withPrior = false);
+              bool withPrior = false, bool onBackend = false);
 
   // With a prior set: adds its half gradient into g and its half Hessian's
   // diagonal into H (the Gauss-Newton system's convention); returns E_addl at x.
