@@ -56,13 +56,15 @@ struct HierarchySettings {
   bool candidates = true;
   // The end game (measured in docs/BENCHMARKS.md). In every pass of a level of
   // more than fullEffortTexels texels, after the solve, the polishFraction of
-  // each colour class with the largest E_err (all of it by default) get
+  // each colour class with the largest E_err get
   // polishIterations of the Levenberg-Marquardt polish on E_err + E_addl (the
   // prior included: on E_err alone the polish leaves the smooth basin and
   // filtered rendering breaks), with E, its gradient and the trial points from
   // the backend's kernel and the Gauss-Newton matrix from every
-  // polishHessianStride-th pair (TexelFitter::Effort::lmOnBackend).
-  double polishFraction = 1.0;
+  // polishHessianStride-th pair (TexelFitter::Effort::lmOnBackend). Off by
+  // default: with 1 it lowers the SE ratio by 14-22 % at 32^2 for 2x the time,
+  // but a 256^2 fit would take far more than its 600 s budget.
+  double polishFraction = 0.0;
   int polishIterations = 10;
   int polishHessianStride = 8;
   // In the first pass of such a level, the rescueFraction with the largest

@@ -31,10 +31,10 @@ namespace lobe {
 
 struct SmoothnessWeights {
   // b_mu, b_xi, b_lambda, b_lx, b_alpha, in the CLI's --smooth order. With the
-  // hierarchy's Levenberg-Marquardt end game, 10x the earlier 1e-4 / 1e-6 keep
+  // hierarchy's Levenberg-Marquardt end game (--polish), 10x these keep
   // neighbouring texels' lobes blendable (docs/BENCHMARKS.md, "The end game on
   // the kernel").
-  std::array<double, 5> beta{1e-3, 1e-3, 1e-5, 1e-5, 1e-3};
+  std::array<double, 5> beta{1e-4, 1e-4, 1e-6, 1e-6, 1e-4};
   bool any() const {
     for (double b : beta)
       if (b != 0.0) return true;
