@@ -42,8 +42,9 @@ Args::Args(int argc, char** argv, int first, const CommandSpec& spec, std::strin
   }
   for (int i = first; i < argc; ++i) {
     const std::string a = argv[i];
-    const OptionSpec* option = isOption(a, spec.syntax) ? findOption(spec, a) : nullptr;
-    if (!isOption(a, spec.syntax)) {
+    const bool optionWord = isOption(a, spec.syntax);
+    const OptionSpec* option = optionWord ? findOption(spec, a) : nullptr;
+    if (!optionWord) {
       positional_.push_back(a);
     } else if (option && option->value.empty()) {
       options_[a] = "";

@@ -29,6 +29,8 @@ MeasuredData MeasuredData::read(const io::BtfSource& source) {
 }
 
 // Declared in the order they must go: the context last.
+// The context comes first: members are destroyed in reverse order, so every GL
+// object goes before the context that holds it.
 struct MaterialRenderer::Gpu {
   std::unique_ptr<GlContext> context;
   std::unique_ptr<ParameterTextures> parameters;
@@ -51,15 +53,7 @@ struct MaterialRenderer::Gpu {
 
 MaterialRenderer::MaterialRenderer(std::unique_ptr<Gpu> gpu) : gpu_(std::move(gpu)) {}
 
-MaterialRenderer::~MaterialRenderer() {
-  if (!gpu_) return;
-  // GL objects before the context that holds them.
-  gpu_->target.reset();
-  gpu_->mesh.reset();
-  gpu_->renderer.reset();
-  gpu_->measured.reset();
-  gpu_->parameters.reset();
-}
+MaterialRenderer::~MaterialRenderer() = default;
 
 std::unique_ptr<MaterialRenderer> MaterialRenderer::headless() {
   auto gpu = std::make_unique<Gpu>();
