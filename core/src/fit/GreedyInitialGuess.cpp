@@ -17,12 +17,6 @@ namespace {
 
 using Eigen::Vector3d;
 
-// Candidate bandwidths per variate for the greedy search. 0 is a flat factor,
-// 32 the section 7.2 bound; the optimiser refines from there.
-constexpr std::array<double, 4> kBandwidthGrid = {0.0, 3.0, 10.0, 32.0};
-// Candidate scoring uses at most this many pairs (a fixed stride); the
-// coefficients are then solved on all pairs.
-constexpr int kScoringPairs = 2048;
 // Variates searched over the bandwidth grid; later ones start flat (lambda 0).
 constexpr int kSearchedVariates = 3;
 

@@ -55,15 +55,12 @@ using Eigen::Vector3d;
 //   terms between lobes; the final least squares and the backfitting account for
 //   them. The paper says nothing about either.
 // - Extra variates have no direction of the grid to themselves, so they start flat.
-// - Stage 1 scores candidates on every s-th group (about kPaperScoringPairs
+// - Stage 1 scores candidates on every s-th group (about kScoringPairs
 //   pairs); the coefficient solves use all pairs.
 
-// Bandwidths tried per searched variate before the local refinement; 0 (flat) lets
-// a term leave a variate out, 32 is the section 7.2 bound.
-constexpr std::array<double, 4> kPaperBandwidthGrid = {0.0, 3.0, 10.0, 32.0};
 // Stage-1 candidates are scored on every s-th group (all of its pairs: the sharing
-// is across groups), s chosen so that about this many pairs are scored.
-constexpr int kPaperScoringPairs = 2048;
+// is across groups), s chosen so that about kScoringPairs pairs are scored; the
+// bandwidths tried before the local refinement are kBandwidthGrid.
 // Inner-dependent variates searched in stage 1: two, halfway and light (or view);
 // more would multiply the candidate grid for little gain at the start.
 constexpr int kStageOneVariates = 2;
@@ -325,7 +322,7 @@ class VariateAtATime {
       if (!innerFree && int(innerVariates_.size()) < kStageOneVariates) innerVariates_.push_back(n);
       if (innerFree && groupVariate_ < 0) groupVariate_ = n;
     }
-    const int stride = std::max(1, (K_ + kPaperScoringPairs - 1) / kPaperScoringPairs);
+    const int stride = std::max(1, (K_ + kScoringPairs - 1) / kScoringPairs);
     for (int g = 0; g < nGroups_; g += stride) scoringGroups_.push_back(g);
 
     stageOne();
@@ -418,7 +415,7 @@ class VariateAtATime {
       sc.w[q] = w_[scoring[q]];
     }
     int combos = 1;
-    for (int i = 0; i < m; ++i) combos *= int(kPaperBandwidthGrid.size());
+    for (int i = 0; i < m; ++i) combos *= int(kBandwidthGrid.size());
 
     for (int j = 0; j < L_.J; ++j) {
       for (int q = 0; q < S; ++q) sc.residual.row(q) = residual.row(scoring[q]).array();
@@ -435,9 +432,8 @@ class VariateAtATime {
       for (const auto& c : centres)
         for (int combo = 0; combo < combos; ++combo) {
           std::vector<Factor> f(m);
-          for (int i = 0, code = combo; i < m; ++i, code /= int(kPaperBandwidthGrid.size()))
-            f[i] =
-                Factor{c[i], clampLambda(kPaperBandwidthGrid[code % kPaperBandwidthGrid.size()])};
+          for (int i = 0, code = combo; i < m; ++i, code /= int(kBandwidthGrid.size()))
+            f[i] = Factor{c[i], clampLambda(kBandwidthGrid[code % kBandwidthGrid.size()])};
           candidates.push_back(f);
         }
       const std::vector<Factor> fallback(m, Factor{Vector3d::UnitZ(), clampLambda(1.0)});
@@ -483,8 +479,7 @@ class VariateAtATime {
       centres.push_back(safeNormalised(groupDirection(g)));
     std::vector<std::vector<Factor>> candidates{{current}};
     for (const Vector3d& xi : centres)
-      for (double lambda : kPaperBandwidthGrid)
-        candidates.push_back({Factor{xi, clampLambda(lambda)}});
+      for (double lambda : kBandwidthGrid) candidates.push_back({Factor{xi, clampLambda(lambda)}});
     const Factor best = searchFactors(candidates, flat_, {current}, s_, gain)[0];
     double GG;
     Vector3d Ga;
@@ -580,7 +575,7 @@ class VariateAtATime {
         centres.push_back(safeNormalised(groupDirection(g)));
       std::vector<std::vector<Factor>> candidates;
       for (const Vector3d& xi : centres)
-        for (double lambda : kPaperBandwidthGrid)
+        for (double lambda : kBandwidthGrid)
           candidates.push_back({Factor{xi, clampLambda(lambda)}});
       shared.push_back(searchFactors(candidates, flat_,
                                      {Factor{Vector3d::UnitZ(), clampLambda(1.0)}}, s_, gain)[0]);
