@@ -10,7 +10,8 @@
 #include <numeric>
 
 #include "lobe/btf/TexelStore.h"
-#include "lobe/model/ModelConstants.h"
+#include "lobe/model/CoefficientSolve.h"
+#include "lobe/model/LobeProduct.h"
 #include "lobe/model/SrbfReference.h"
 #include "lobe/project/Project.h"
 #include "lobe/util/Error.h"
@@ -187,45 +188,34 @@ ExportModel fullModel(const ParameterLayout& layout, std::vector<ExportLevel> mi
 
 MatrixXd lobeValues(const ParameterLayout& L, const double* x, const Sampling& S) {
   const int K = S.pairCount();
-  std::vector<Vector3d> xiHat(std::size_t(L.J * L.Np));
-  for (int j = 0; j < L.J; ++j)
-    for (int n = 0; n < L.Np; ++n) {
-      const Vector3d xi(x[L.xi(j, n)], x[L.xi(j, n) + 1], x[L.xi(j, n) + 2]);
-      xiHat[std::size_t(j * L.Np + n)] = xi / std::max(xi.norm(), model::kCentreNormMin);
-    }
+  const model::UnitCentres xi(L, x);
   MatrixXd G(K, L.J);
   std::vector<Vector3d> psi(std::size_t(L.Np));
+  std::vector<double> row(static_cast<std::size_t>(L.J));
   for (int k = 0; k < K; ++k) {
     for (int n = 0; n < L.Np; ++n)  // Eq. (12)
       psi[std::size_t(n)] =
           model::psi(x[L.alpha(n, 0)], x[L.alpha(n, 1)], S.light(k).w, S.view(k).w);
-    for (int j = 0; j < L.J; ++j) {
-      double e = 0.0;  // Eq. (4): sum_n lambda_jn (psi_n . xi_jn - 1)
-      for (int n = 0; n < L.Np; ++n)
-        e += x[L.lambda(j, n)] *
-             (std::clamp(psi[std::size_t(n)].dot(xiHat[std::size_t(j * L.Np + n)]), -1.0, 1.0) -
-              1.0);
-      G(k, j) = std::exp(std::min(e, model::kExponentMax));
-    }
+    model::lobeProducts(L, x, xi, psi.data(), row.data());  // Eq. (4)
+    for (int j = 0; j < L.J; ++j) G(k, j) = row[std::size_t(j)];
   }
   return G;
 }
 
 MatrixXd refitMu(const MatrixXd& G, const Sampling& S, const float* y) {
-  const int K = int(G.rows()), J = int(G.cols());
-  MatrixXd A = MatrixXd::Zero(J, J), b = MatrixXd::Zero(J, 3);
+  const int K = int(G.rows());
+  Eigen::VectorXd w(K);
+  MatrixXd T(K, 3);
   for (int k = 0; k < K; ++k) {
-    const double w = S.weight(k);
-    A.noalias() += w * G.row(k).transpose() * G.row(k);
-    for (int c = 0; c < 3; ++c) b.col(c) += w * double(y[3 * k + c]) * G.row(k).transpose();
+    w[k] = S.weight(k);
+    for (int c = 0; c < 3; ++c) T(k, c) = double(y[3 * k + c]);
   }
+  const model::CoefficientSystem system = model::coefficientSystem(G, w, T);
   // Two lobes made alike by a constant centre make A nearly singular, and the exact
   // solution then cancels huge opposite coefficients that half precision cannot
   // store. A ridge of 1e-6 of the mean diagonal bounds them; on well-conditioned
   // lobes it moves mu by about 1e-6 relative, far below half's 2^-11.
-  const double ridge = 1e-6 * std::max(A.trace() / double(J), 1e-300);
-  A.diagonal().array() += ridge;
-  return A.ldlt().solve(b);
+  return model::solveCoefficients(system.A, system.B, 1e-6);
 }
 
 namespace {

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "lobe/btf/Btf.h"
+#include "lobe/model/LobeProduct.h"
 #include "lobe/model/ModelConstants.h"
 #include "lobe/model/SrbfReference.h"
 
@@ -33,15 +34,7 @@ double assemble(const Btf& btf, int texel, const ParameterLayout& L, const doubl
   const Sampling& S = btf.sampling();
   const float* rho = btf.abrdf(texel);
 
-  std::vector<Vector3d> xiHat(J * Np);
-  std::vector<double> invNorm(J * Np);
-  for (int j = 0; j < J; ++j)
-    for (int v = 0; v < Np; ++v) {
-      const Vector3d xi(x[L.xi(j, v)], x[L.xi(j, v) + 1], x[L.xi(j, v) + 2]);
-      const double norm = std::max(xi.norm(), model::kCentreNormMin);
-      xiHat[j * Np + v] = xi / norm;
-      invNorm[j * Np + v] = 1.0 / norm;
-    }
+  const model::UnitCentres xi(L, x);
   Eigen::Matrix<double, Eigen::Dynamic, 3> mu(J, 3);
   for (int j = 0; j < J; ++j)
     for (int c = 0; c < 3; ++c) mu(j, c) = x[L.mu(j, c)];
@@ -71,7 +64,7 @@ double assemble(const Btf& btf, int texel, const ParameterLayout& L, const doubl
   std::vector<Vector3d> psi(Np), u(Np);
   std::vector<double> invS(Np);
   std::vector<double> G(J);
-  std::vector<char> live(J);
+  std::vector<char> capped(J);
   MatrixXd A(J, nAlpha);  // per sample: sqrt(w) G_j dE_j/dalpha
   Eigen::Matrix<double, Eigen::Dynamic, 3> aRows(nAlpha, 3);
   int m = 0;
@@ -104,14 +97,9 @@ double assemble(const Btf& btf, int texel, const ParameterLayout& L, const doubl
       // dpsi/du = (I - psi psi^T) / s, s = sqrt(|u|^2 + eps^2) (Eq. 12 guard).
       invS[v] = 1.0 / std::sqrt(u[v].squaredNorm() + model::kPsiEpsilon * model::kPsiEpsilon);
     }
+    model::lobeProducts(L, x, xi, psi.data(), G.data(), capped.data());  // Eq. (4)
     Vector3d model = Vector3d::Zero();
-    for (int j = 0; j < J; ++j) {
-      double e = 0.0;
-      for (int v = 0; v < Np; ++v) e += x[L.lambda(j, v)] * (psi[v].dot(xiHat[j * Np + v]) - 1.0);
-      live[j] = e <= model::kExponentMax;
-      G[j] = std::exp(std::min(e, model::kExponentMax));
-      model += mu.row(j).transpose() * G[j];
-    }
+    for (int j = 0; j < J; ++j) model += mu.row(j).transpose() * G[j];
     Vector3d r = Vector3d::Zero();
     if (withGradient) {
       for (int c = 0; c < 3; ++c) r[c] = sw * (model[c] - rho[3 * k + c]);
@@ -123,19 +111,19 @@ double assemble(const Btf& btf, int texel, const ParameterLayout& L, const doubl
     A.setZero();
     for (int j = 0; j < J; ++j) {
       Gm(m, j) = sw * G[j];
-      const double a = live[j] ? sw * G[j] : 0.0;
+      const double a = capped[j] ? 0.0 : sw * G[j];
       for (int v = 0; v < Np; ++v) {
-        const int jn = j * Np + v;
-        const double dot = psi[v].dot(xiHat[jn]);
+        const Vector3d& xiHat = xi.hat(j, v);
+        const double dot = psi[v].dot(xiHat);
         const double lambda = x[L.lambda(j, v)];
-        const Vector3d dXi = (psi[v] - xiHat[jn] * dot) * (invNorm[jn] * a * lambda);
+        const Vector3d dXi = (psi[v] - xiHat * dot) * (xi.invNorm(j, v) * a * lambda);
         const int base = j * perLobe + 4 * v;
         d[base] = dXi[0];
         d[base + 1] = dXi[1];
         d[base + 2] = dXi[2];
         d[base + 3] = a * (dot - 1.0);
         if (a == 0.0) continue;
-        const Vector3d q = a * lambda * xiHat[jn];
+        const Vector3d q = a * lambda * xiHat;
         const Vector3d dU = (q - psi[v] * psi[v].dot(q)) * invS[v];
         A(j, 2 * v) = dU.dot(l);
         A(j, 2 * v + 1) = dU.dot(vv);

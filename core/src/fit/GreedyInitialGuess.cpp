@@ -9,7 +9,8 @@
 
 #include "InitialGuessStrategies.h"
 #include "lobe/fit/InitialGuess.h"
-#include "lobe/model/ModelConstants.h"
+#include "lobe/model/CoefficientSolve.h"
+#include "lobe/model/LobeProduct.h"
 #include "lobe/model/SrbfReference.h"
 
 namespace lobe {
@@ -41,8 +42,9 @@ class GreedySearch {
 
   double value(const Lobe& lobe, int k) const {
     double e = 0.0;
-    for (int n = 0; n < Np_; ++n) e += lobe.lambda[n] * (psi_[n][k].dot(lobe.centre[n]) - 1.0);
-    return std::exp(e);  // Eq. (4); grid bandwidths are >= 0, so no cap is needed
+    for (int n = 0; n < Np_; ++n)
+      e += model::variateExponent(lobe.lambda[n], psi_[n][k], lobe.centre[n]);
+    return model::productValue(e);  // Eq. (4)
   }
 
   // residual: K x 3.
@@ -74,7 +76,7 @@ class GreedySearch {
     for (const auto& c : centres) {
       for (int n = 0; n < searched; ++n)
         for (std::size_t s = 0; s < scoring_.size(); ++s)
-          dots[n][s] = psi_[n][scoring_[s]].dot(c[n]) - 1.0;
+          dots[n][s] = model::cosineMinusOne(psi_[n][scoring_[s]], c[n]);
       for (int combo = 0; combo < combos; ++combo) {
         std::vector<double> lambda(Np_, flat);
         for (int n = 0, code = combo; n < searched; ++n, code /= int(kBandwidthGrid.size()))
@@ -85,7 +87,7 @@ class GreedySearch {
         for (std::size_t s = 0; s < scoring_.size(); ++s) {
           double e = 0.0;
           for (int n = 0; n < searched; ++n) e += lambda[n] * dots[n][s];
-          const double g = std::exp(e);
+          const double g = model::productValue(e);  // Eq. (4)
           gg += g * g;
           gr += g * residual.row(scoring_[s]).transpose();
         }
@@ -134,9 +136,8 @@ void greedyInitialGuess(const Btf& btf, int texel, const FitSettings& settings,
     for (int k = 0; k < K; ++k) G(k, j) = search.value(lobes.back(), k);
     // All coefficients by ridge-regularised least squares; the ridge (1e-10 of the
     // mean diagonal) only matters when two lobes coincide.
-    Eigen::MatrixXd A = G.transpose() * G;
-    A.diagonal().array() += 1e-10 * std::max(A.trace() / (j + 1), 1e-300);
-    mu = A.ldlt().solve(G.transpose() * target).cwiseMax(-bMax).cwiseMin(bMax);
+    const model::CoefficientSystem system = model::coefficientSystem(G, Eigen::VectorXd(), target);
+    mu = model::solveCoefficients(system.A, system.B, 1e-10, bMax);
     residual = target - G * mu;
   }
   for (int j = 0; j < L.J; ++j) {

@@ -6,7 +6,8 @@
 #include <numeric>
 
 #include "InitialGuessStrategies.h"
-#include "lobe/model/ModelConstants.h"
+#include "lobe/model/CoefficientSolve.h"
+#include "lobe/model/LobeProduct.h"
 #include "lobe/model/SrbfReference.h"
 
 namespace lobe {
@@ -93,13 +94,10 @@ struct Factor {
 };
 
 double factorExponent(const Factor& f, const Vector3d& psi) {
-  return f.lambda * (std::clamp(psi.dot(f.xi), -1.0, 1.0) - 1.0);
+  return model::variateExponent(f.lambda, psi, f.xi);
 }
 
-// Eq. (4) with the exponent cap of ModelConstants.h (negative bandwidths).
-double productValue(double exponent) {
-  return std::exp(std::min(exponent, model::kExponentMax));
-}
+using model::productValue;  // Eq. (4), capped (negative bandwidths)
 
 // A unit vector orthogonal to the unit vector xi.
 Vector3d tangentOf(const Vector3d& xi) {
@@ -159,12 +157,8 @@ void compassRefine(std::vector<Factor>& f, double& best, double flat, const FitS
 Eigen::MatrixXd weightedLeastSquares(const Eigen::Ref<const Eigen::MatrixXd>& G,
                                      const Eigen::Ref<const Eigen::VectorXd>& w,
                                      const Eigen::Ref<const Eigen::MatrixXd>& T) {
-  const Eigen::MatrixXd WG = w.asDiagonal() * G;
-  Eigen::MatrixXd A = WG.transpose() * G;
-  A.diagonal().array() += 1e-10 * std::max(A.trace() / std::max<Eigen::Index>(G.cols(), 1), 1e-300);
-  Eigen::MatrixXd C = A.ldlt().solve(WG.transpose() * T);
-  if (!C.allFinite()) C.setZero();
-  return C;
+  const model::CoefficientSystem system = model::coefficientSystem(G, w, T);
+  return model::solveCoefficients(system.A, system.B, 1e-10);
 }
 
 // Indices of the largest `count` scores, largest first (ties by index: deterministic).
@@ -216,47 +210,6 @@ std::vector<Factor> searchFactors(const std::vector<std::vector<Factor>>& candid
     }
   }
   return fallback;
-}
-
-// Box-constrained least squares for the coefficients, |mu| <= bMax (section 7.2),
-// per channel: solve, pin the coefficients beyond the box to it, re-solve the
-// others, until none is outside (at most J solves). A heuristic active set, not
-// the exact bounded optimum; the caller keeps it only if it lowers the error.
-Eigen::MatrixXd boundedCoefficients(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                                    double bMax) {
-  const int J = int(A.rows());
-  Eigen::MatrixXd mu = Eigen::MatrixXd::Zero(J, 3);
-  for (int c = 0; c < 3; ++c) {
-    std::vector<bool> pinned(J, false);
-    for (int round = 0; round < J; ++round) {
-      std::vector<int> free;
-      for (int j = 0; j < J; ++j)
-        if (!pinned[j]) free.push_back(j);
-      if (free.empty()) break;
-      const int F = int(free.size());
-      Eigen::MatrixXd Af(F, F);
-      Eigen::VectorXd bf(F);
-      for (int a = 0; a < F; ++a) {
-        bf[a] = B(free[a], c);
-        for (int j = 0; j < J; ++j)
-          if (pinned[j]) bf[a] -= A(free[a], j) * mu(j, c);
-        for (int b = 0; b < F; ++b) Af(a, b) = A(free[a], free[b]);
-      }
-      Eigen::VectorXd m = Af.ldlt().solve(bf);
-      if (!m.allFinite()) m.setZero();
-      bool inside = true;
-      for (int a = 0; a < F; ++a) {
-        mu(free[a], c) = m[a];
-        if (std::abs(m[a]) > bMax) {
-          mu(free[a], c) = std::copysign(bMax, m[a]);
-          pinned[free[a]] = true;
-          inside = false;
-        }
-      }
-      if (inside) break;
-    }
-  }
-  return mu;
 }
 
 // The per-texel inputs shared by both orders of the scheme.
@@ -368,10 +321,9 @@ class VariateAtATime {
     sc.e.setZero();
     for (std::size_t m = 0; m < f.size(); ++m) {
       const Vector3d& xi = f[m].xi;
-      sc.e += f[m].lambda *
-              ((sc.x[m] * xi.x() + sc.y[m] * xi.y() + sc.z[m] * xi.z()).max(-1.0).min(1.0) - 1.0);
+      sc.e += f[m].lambda * model::cosinesMinusOne(sc.x[m], sc.y[m], sc.z[m], xi);
     }
-    sc.h = sc.e.min(model::kExponentMax).exp();  // Eq. (4), capped as in productValue
+    sc.h = model::productValues(sc.e);  // Eq. (4)
     sc.wh = sc.w * sc.h;
     double gain = 0.0;
     for (int q = 0; q < int(scoringGroups_.size()); ++q) {
@@ -720,12 +672,10 @@ class VariateAtATime {
 
   // Bounded least squares for all mu, kept where it lowers E_err.
   void resolveMu() {
-    const Eigen::MatrixXd WG = w_.asDiagonal() * G_;
-    Eigen::MatrixXd A = WG.transpose() * G_;
+    const model::CoefficientSystem system = model::coefficientSystem(G_, w_, target_);
     // The ridge (1e-10 of the mean diagonal, as in greedyInitialGuess) only matters
     // when two lobes coincide.
-    A.diagonal().array() += 1e-10 * std::max(A.trace() / L_.J, 1e-300);
-    const Eigen::MatrixXd mu = boundedCoefficients(A, WG.transpose() * target_, in_.bMax);
+    const Eigen::MatrixXd mu = model::solveCoefficients(system.A, system.B, 1e-10, in_.bMax);
     const double e = errorOf(mu);
     if (e < error_) mu_ = mu, error_ = e;
   }

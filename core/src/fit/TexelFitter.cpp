@@ -10,6 +10,7 @@
 #include "lobe/btf/Btf.h"
 #include "lobe/fit/GaussNewtonSystem.h"
 #include "lobe/fit/InitialGuess.h"
+#include "lobe/model/CoefficientSolve.h"
 #include "lobe/model/SrbfReference.h"
 #include "lobe/optim/Lbfgsb.h"
 #include "lobe/util/Log.h"
@@ -380,34 +381,9 @@ void TexelFitter::bounds(const ParameterLayout& L, int offset, int size, double*
 
 Eigen::MatrixXd TexelFitter::boundedLeastSquares(const Eigen::Ref<const Eigen::MatrixXd>& A,
                                                  const Eigen::Ref<const Eigen::MatrixXd>& B) const {
-  const int J = int(A.rows());
   // A ridge of 1e-12 of the mean diagonal keeps coincident or vanishing lobes solvable
   // without moving a well-posed solution measurably.
-  Eigen::MatrixXd Ar = A;
-  const double ridge = 1e-12 * std::max(A.trace() / J, 1e-300);
-  Ar.diagonal().array() += ridge;
-  Eigen::MatrixXd mu = Ar.ldlt().solve(B);
-  if (!mu.allFinite()) mu.setZero();
-  if (mu.cwiseAbs().maxCoeff() <= bMax_) return mu;
-  // Outside the box: minimise 0.5 mu^T A mu - B^T mu per channel within it.
-  for (int c = 0; c < 3; ++c) {
-    LbfgsbOptions o;
-    o.maxIterations = 200;
-    o.pgtol = 1e-12;
-    Lbfgsb opt(J, o);
-    std::vector<double> lo(J, -bMax_), hi(J, bMax_), x0(J);
-    for (int j = 0; j < J; ++j) x0[j] = std::clamp(mu(j, c), -bMax_, bMax_);
-    opt.setBounds(lo.data(), hi.data());
-    LbfgsbState st = opt.start(x0.data());
-    Eigen::VectorXd g(J);
-    while (st == LbfgsbState::Evaluate) {
-      Eigen::Map<const Eigen::VectorXd> m(opt.x(), J);
-      g = Ar * m - B.col(c);
-      st = opt.answer(0.5 * m.dot(Ar * m) - B.col(c).dot(m), g.data());
-    }
-    for (int j = 0; j < J; ++j) mu(j, c) = opt.bestX()[j];
-  }
-  return mu;
+  return model::solveCoefficients(A, B, 1e-12, bMax_);
 }
 
 FitOutcome TexelFitter::fit(const std::vector<int>& texels, std::vector<double>& params,

@@ -5,40 +5,13 @@
 #include <vector>
 
 #include "lobe/btf/Sampling.h"
+#include "lobe/model/LobeProduct.h"
 #include "lobe/model/ModelConstants.h"
 
 namespace lobe::model {
-namespace {
 
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
-
-Vector3d centre(const ParameterLayout& layout, const double* x, int j, int n) {
-  return Vector3d(x[layout.xi(j, n)], x[layout.xi(j, n) + 1], x[layout.xi(j, n) + 2]);
-}
-
-// One lobe's product of Eq. (4), as the capped exponent and its value.
-struct LobeValue {
-  double exponent;
-  bool capped;
-  double G;
-};
-
-LobeValue lobeValue(const ParameterLayout& layout, const double* x, int j,
-                    const std::vector<Vector3d>& psis) {
-  double e = 0.0;
-  for (int n = 0; n < layout.Np; ++n) {
-    const Vector3d xi = centre(layout, x, j, n);
-    const double norm = std::max(xi.norm(), kCentreNormMin);
-    const double d = std::clamp(psis[n].dot(xi) / norm, -1.0, 1.0);
-    e += x[layout.lambda(j, n)] * (d - 1.0);  // Eq. (1), summed as in Eq. (4)
-  }
-  const bool capped = e > kExponentMax;
-  e = std::min(e, kExponentMax);
-  return {e, capped, std::exp(e)};
-}
-
-}  // namespace
 
 Vector3d psi(double alpha1, double alpha2, const Vector3d& l, const Vector3d& v) {
   const Vector3d u = alpha1 * l + alpha2 * v;  // Eq. (12)
@@ -50,11 +23,12 @@ Vector3d evaluate(const ParameterLayout& layout, const double* x, const Vector3d
   std::vector<Vector3d> psis(layout.Np);
   for (int n = 0; n < layout.Np; ++n)
     psis[n] = psi(x[layout.alpha(n, 0)], x[layout.alpha(n, 1)], l, v);
+  const UnitCentres xi(layout, x);
+  std::vector<double> G(layout.J);
+  lobeProducts(layout, x, xi, psis.data(), G.data());  // Eq. (1), (4)
   Vector3d rho = Vector3d::Zero();
-  for (int j = 0; j < layout.J; ++j) {
-    const double G = lobeValue(layout, x, j, psis).G;
-    for (int c = 0; c < 3; ++c) rho[c] += x[layout.mu(j, c)] * G;  // Eq. (8)/(11)
-  }
+  for (int j = 0; j < layout.J; ++j)
+    for (int c = 0; c < 3; ++c) rho[c] += x[layout.mu(j, c)] * G[j];  // Eq. (8)/(11)
   return rho;
 }
 
@@ -67,7 +41,9 @@ double objective(const ParameterLayout& layout, const double* x, const Sampling&
 
   std::vector<Vector3d> psis(Np);
   std::vector<Vector3d> us(Np);
-  std::vector<LobeValue> lobes(J);
+  const UnitCentres xi(layout, x);
+  std::vector<double> G(J);
+  std::vector<char> capped(static_cast<std::size_t>(J));
   double E = 0.0;
   for (int k = 0; k < K; ++k) {
     const Vector3d& l = sampling.light(k).w;
@@ -78,10 +54,9 @@ double objective(const ParameterLayout& layout, const double* x, const Sampling&
       psis[n] = psi(x[layout.alpha(n, 0)], x[layout.alpha(n, 1)], l, v);
     }
     Vector3d model = Vector3d::Zero();
-    for (int j = 0; j < J; ++j) {
-      lobes[j] = lobeValue(layout, x, j, psis);
-      for (int c = 0; c < 3; ++c) model[c] += x[layout.mu(j, c)] * lobes[j].G;
-    }
+    lobeProducts(layout, x, xi, psis.data(), G.data(), capped.data());  // Eq. (1), (4)
+    for (int j = 0; j < J; ++j)
+      for (int c = 0; c < 3; ++c) model[c] += x[layout.mu(j, c)] * G[j];
     const Vector3d residual = model - Vector3d(rho[3 * k], rho[3 * k + 1], rho[3 * k + 2]);
     E += w * residual.squaredNorm();  // Eq. (10)
     if (!grad) continue;
@@ -90,20 +65,18 @@ double objective(const ParameterLayout& layout, const double* x, const Sampling&
     const Vector3d dEdModel = 2.0 * w * residual;
     std::vector<Vector3d> dEdPsi(Np, Vector3d::Zero());
     for (int j = 0; j < J; ++j) {
-      for (int c = 0; c < 3; ++c) grad[layout.mu(j, c)] += dEdModel[c] * lobes[j].G;
-      if (lobes[j].capped) continue;
+      for (int c = 0; c < 3; ++c) grad[layout.mu(j, c)] += dEdModel[c] * G[j];
+      if (capped[j]) continue;
       double dEdG = 0.0;
       for (int c = 0; c < 3; ++c) dEdG += dEdModel[c] * x[layout.mu(j, c)];
-      const double dEdExponent = dEdG * lobes[j].G;
+      const double dEdExponent = dEdG * G[j];
       for (int n = 0; n < Np; ++n) {
-        const Vector3d xi = centre(layout, x, j, n);
-        const double norm = std::max(xi.norm(), kCentreNormMin);
-        const Vector3d xiHat = xi / norm;
+        const Vector3d& xiHat = xi.hat(j, n);
         const double lambda = x[layout.lambda(j, n)];
         const double d = psis[n].dot(xiHat);
         grad[layout.lambda(j, n)] += dEdExponent * (d - 1.0);
         // d(psi . xi/|xi|)/dxi = (I - xiHat xiHat^T) psi / |xi|.
-        const Vector3d dDdXi = (psis[n] - xiHat * d) / norm;
+        const Vector3d dDdXi = (psis[n] - xiHat * d) * xi.invNorm(j, n);
         for (int a = 0; a < 3; ++a) grad[layout.xi(j, n) + a] += dEdExponent * lambda * dDdXi[a];
         dEdPsi[n] += dEdExponent * lambda * xiHat;
       }

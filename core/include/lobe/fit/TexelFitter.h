@@ -76,10 +76,10 @@ class TexelFitter {
     // of E_err alone.
     bool lmWithPrior = false;
     // The polish's E, gradient and trial points from the backend's kernel (the
-    // float CPU kernel by default) and only its Gauss-Newton matrix from the double
-    // reference over the subsampled pairs, instead of everything in double over all
-    // pairs: far cheaper, with the precision of the kernel.
-    bool lmOnBackend = false;
+    // float CPU kernel by default) and only its Gauss-Newton matrix in double over
+    // the subsampled pairs; false: everything from the double reference over all
+    // pairs, far slower, for tests that compare the two.
+    bool lmOnBackend = true;
   };
   FitOutcome refine(const std::vector<int>& texels, std::vector<double>& params, Effort effort,
                     const FitObserver& observer = {});
@@ -126,7 +126,7 @@ class TexelFitter {
   void polish(const std::vector<int>& texels, std::vector<double>& params,
               std::vector<double>& errors, const FitObserver& observer,
               std::chrono::steady_clock::time_point start, int iterations, int hessianStride = 1,
-              bool withPrior = false, bool onBackend = false);
+              bool withPrior = false, bool onBackend = true);
 
   // With a prior set: adds its half gradient into g and its half Hessian's
   // diagonal into H (the Gauss-Newton system's convention); returns E_addl at x.
