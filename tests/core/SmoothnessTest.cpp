@@ -96,6 +96,49 @@ TEST_P(SmoothnessGradient, WeightedSumMatchesCentralDifferences) {
   expectGradientMatches(prior, L, h.x);
 }
 
+// The closed-form Hessian diagonal against second differences of evaluate()
+// alone (independent of the gradient code), term by term and weighted, and
+// against the base class's central differences of the gradient.
+TEST_P(SmoothnessGradient, HessianDiagonalMatchesSecondDifferences) {
+  const ParameterLayout L = GetParam();
+  const Neighbourhood h = makeNeighbourhood(L, 9, 31);
+  std::vector<std::array<double, 5>> betas;
+  for (int k = 0; k < 5; ++k) {
+    std::array<double, 5> beta{};
+    beta[k] = 1.0;
+    betas.push_back(beta);
+  }
+  betas.push_back({0.3, 0.02, 0.004, 0.01, 0.5});
+  for (const auto& beta : betas) {
+    SCOPED_TRACE("betas " + std::to_string(beta[0]) + " " + std::to_string(beta[1]) + " " +
+                 std::to_string(beta[2]) + " " + std::to_string(beta[3]) + " " +
+                 std::to_string(beta[4]));
+    const SmoothnessPrior prior = makePrior(h, beta, 1.7, 2.0);
+    std::vector<double> closed(L.size(), 0.0), fromGradient(L.size(), 0.0);
+    prior.addHessianDiagonal(L, 0, h.x.data(), closed.data());
+    prior.TexelPrior::addHessianDiagonal(L, 0, h.x.data(), fromGradient.data());
+    double hInf = 0.0;
+    for (double v : closed) hInf = std::max(hInf, std::abs(v));
+    ASSERT_GT(hInf, 0.0);
+    std::vector<double> x = h.x;
+    const double f0 = prior.evaluate(L, 0, x.data(), nullptr, BlockMask::all());
+    for (int i = 0; i < L.size(); ++i) {
+      const double x0 = x[i], step = 1e-4 * std::max(1.0, std::abs(x0));
+      x[i] = x0 + step;
+      const double fPlus = prior.evaluate(L, 0, x.data(), nullptr, BlockMask::all());
+      x[i] = x0 - step;
+      const double fMinus = prior.evaluate(L, 0, x.data(), nullptr, BlockMask::all());
+      x[i] = x0;
+      const double second = (fPlus - 2.0 * f0 + fMinus) / (step * step);
+      const double tolerance =
+          1e-5 * (std::abs(closed[i]) + 1e-3 * hInf) + 1e-14 * f0 / (step * step);
+      EXPECT_NEAR(closed[i], second, tolerance) << "parameter " << i;
+      EXPECT_NEAR(closed[i], fromGradient[i], 1e-6 * (std::abs(closed[i]) + 1e-3 * hInf))
+          << "parameter " << i;
+    }
+  }
+}
+
 TEST_P(SmoothnessGradient, CentresAreNormalisedBeforeUse) {
   const ParameterLayout L = GetParam();
   Neighbourhood h = makeNeighbourhood(L, 5, 31);

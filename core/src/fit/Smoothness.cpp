@@ -142,18 +142,57 @@ double SmoothnessPrior::evaluate(const ParameterLayout& layout, int texel, const
   if (texel < 0 || std::size_t(texel) >= neighbours_.size()) return 0.0;
   const std::vector<const double*>& nb = neighbours_[std::size_t(texel)];
   if (nb.empty()) return 0.0;
-  const double norm2 = std::size_t(texel) < norm2_.size() ? norm2_[std::size_t(texel)] : 0.0;
-
-  std::array<double, 5> beta;
+  const std::array<double, 5> beta = effectiveBetas(texel);
   std::array<bool, 5> need;
-  for (int k = 0; k < 5; ++k) {
-    beta[k] = weights_.beta[k] * (k == kMu ? weightSum_ : norm2);
-    need[k] = beta[k] != 0.0;  // a zero weight costs nothing (e.g. black texels)
-  }
+  for (int k = 0; k < 5; ++k) need[k] = beta[k] != 0.0;  // a zero weight costs nothing
   const std::array<double, 5> E = smoothnessTerms(layout, x, nb, beta, need, g, blocks);
   double Eaddl = 0.0;
   for (int k = 0; k < 5; ++k) Eaddl += beta[k] * E[k];
   return Eaddl;
+}
+
+std::array<double, 5> SmoothnessPrior::effectiveBetas(int texel) const {
+  const double norm2 = std::size_t(texel) < norm2_.size() ? norm2_[std::size_t(texel)] : 0.0;
+  std::array<double, 5> beta;
+  for (int k = 0; k < 5; ++k) beta[k] = weights_.beta[k] * (k == kMu ? weightSum_ : norm2);
+  return beta;
+}
+
+// The second derivatives of Eq. (15)-(20) along each parameter. E_mu, E_lambda
+// and E_alpha are sums of squares (2 per neighbour); in E_lx = |lambda u -
+// lambda' v|^2, |u| = 1 gives 2 along lambda and -2 lambda lambda' u'' . v
+// along a centre component; E_xi = 1 - u . v gives -u'' . v.
+void SmoothnessPrior::addHessianDiagonal(const ParameterLayout& L, int texel, const double* x,
+                                         double* hdiag) const {
+  if (texel < 0 || std::size_t(texel) >= neighbours_.size()) return;
+  const std::vector<const double*>& nb = neighbours_[std::size_t(texel)];
+  if (nb.empty()) return;
+  const std::array<double, 5> beta = effectiveBetas(texel);
+  const double count = double(nb.size());
+  for (int i = L.muOffset(); i < L.muOffset() + L.blockSize(Block::Mu); ++i)
+    hdiag[i] += 2.0 * beta[kMu] * count;  // Eq. (16)
+  for (int i = L.alphaOffset(); i < L.alphaOffset() + L.blockSize(Block::Alpha); ++i)
+    hdiag[i] += 2.0 * beta[kAlpha] * count;  // Eq. (20)
+  const bool centres = beta[kXi] != 0.0 || beta[kLx] != 0.0;
+  for (int j = 0; j < L.J; ++j)
+    for (int n = 0; n < L.Np; ++n) {
+      const int iXi = L.xi(j, n), iLambda = L.lambda(j, n);
+      hdiag[iLambda] += 2.0 * (beta[kLambda] + beta[kLx]) * count;  // Eq. (18), (19)
+      double u[3];
+      const double invNorm = unitCentre(x + iXi, u);
+      if (!centres || invNorm == 0.0) continue;  // no direction, no gradient (see unitCentre)
+      const double lambda = x[iLambda];
+      for (const double* p : nb) {
+        double v[3];
+        unitCentre(p + iXi, v);
+        const double uv = u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+        // Eq. (17) and (19): both are c (1 - u . v) plus terms constant in the centre.
+        const double c = beta[kXi] + 2.0 * beta[kLx] * lambda * p[iLambda];
+        for (int a = 0; a < 3; ++a)
+          hdiag[iXi + a] -=
+              c * ((3.0 * u[a] * u[a] - 1.0) * uv - 2.0 * u[a] * v[a]) * invNorm * invNorm;
+      }
+    }
 }
 
 // Eq. (16) in the fitter's convention sum_c mu_c^T A mu_c - 2 B_c . mu_c:

@@ -673,28 +673,16 @@ double TexelFitter::addPriorSystem(const TexelPrior* prior, const ParameterLayou
   if (!prior) return 0.0;
   // H and g of gaussNewtonSystem are J^T J and J^T r, half the Hessian and the
   // gradient of E_err; the prior's enter at the same half. Its Hessian is taken
-  // on the diagonal only, by central differences of its analytic gradient, and
-  // floored at 0: the quadratic terms (Eq. 16, 18, 20) are diagonal and exact
-  // there, and the damping of the polish absorbs what the centre terms
-  // (Eq. 17, 19) leave out.
-  const int n = int(free.size());
-  std::vector<double> grad(L.size(), 0.0), plus(L.size()), minus(L.size());
+  // on the diagonal only and floored at 0: the quadratic terms (Eq. 16, 18, 20)
+  // are diagonal there, and the damping of the polish absorbs what the centre
+  // terms (Eq. 17, 19) leave out.
+  std::vector<double> grad(L.size(), 0.0), hdiag(L.size(), 0.0);
   const double E = prior->evaluate(L, t, x, grad.data(), BlockMask::all());
-  std::vector<double> xp(x, x + L.size());
-  for (int q = 0; q < n; ++q) {
+  prior->addHessianDiagonal(L, t, x, hdiag.data());
+  for (int q = 0; q < int(free.size()); ++q) {
     const int i = free[q];
     g[q] += 0.5 * grad[i];
-    // A step of 1e-5 relative: the gradient is smooth, and its difference stays
-    // far above rounding (about 1e-11 of its size).
-    const double h = 1e-5 * std::max(1.0, std::abs(x[i]));
-    std::fill(plus.begin(), plus.end(), 0.0);
-    std::fill(minus.begin(), minus.end(), 0.0);
-    xp[i] = x[i] + h;
-    prior->evaluate(L, t, xp.data(), plus.data(), BlockMask::all());
-    xp[i] = x[i] - h;
-    prior->evaluate(L, t, xp.data(), minus.data(), BlockMask::all());
-    xp[i] = x[i];
-    H(q, q) += 0.5 * std::max(0.0, (plus[i] - minus[i]) / (2.0 * h));
+    H(q, q) += 0.5 * std::max(0.0, hdiag[i]);
   }
   return E;
 }

@@ -55,6 +55,11 @@ class SmoothnessPrior final : public TexelPrior {
   double evaluate(const ParameterLayout& layout, int texel, const double* x, double* g,
                   BlockMask blocks) const override;
   void addMuSystem(const ParameterLayout& layout, int texel, double* A, double* B) const override;
+  // In closed form: 2 b n for the quadratic terms over n neighbours, and for a
+  // centre component x_a (u = xi / |xi|, v a neighbour's unit centre)
+  // d^2 (u . v) / dx_a^2 = ((3 u_a^2 - 1) u . v - 2 u_a v_a) / |xi|^2.
+  void addHessianDiagonal(const ParameterLayout& layout, int texel, const double* x,
+                          double* hdiag) const override;
 
   // The five terms of Eq. (16)-(20) unweighted, for tests and reports.
   std::array<double, 5> terms(const ParameterLayout& layout, int texel, const double* x) const;
@@ -62,6 +67,9 @@ class SmoothnessPrior final : public TexelPrior {
   std::vector<std::vector<const double*>>& neighbours() { return neighbours_; }
 
  private:
+  // The effective weights of Eq. (15) for `texel` (see above).
+  std::array<double, 5> effectiveBetas(int texel) const;
+
   SmoothnessWeights weights_;
   std::vector<std::vector<const double*>> neighbours_;
   std::vector<double> norm2_;

@@ -20,6 +20,12 @@ class TexelPrior {
   // major) and r (J x 3, row major) into B, matching MuSystemItem's A and B.
   virtual void addMuSystem(const ParameterLayout& layout, int texel, double* A,
                            double* B) const = 0;
+  // Adds the diagonal of the Hessian of E_addl, d^2 E_addl / dx_i^2, into
+  // hdiag (layout.size() numbers), for the Levenberg-Marquardt polish. This
+  // default forms it by central differences of the analytic gradient (2 n
+  // evaluations); a prior that knows it in closed form overrides it.
+  virtual void addHessianDiagonal(const ParameterLayout& layout, int texel, const double* x,
+                                  double* hdiag) const;
 };
 
 }  // namespace lobe
