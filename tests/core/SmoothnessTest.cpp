@@ -8,6 +8,7 @@
 #include <cmath>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ModelTestUtil.h"
@@ -42,6 +43,18 @@ SmoothnessPrior makePrior(const Neighbourhood& h, std::array<double, 5> beta, do
   return SmoothnessPrior(w, {h.pointers()}, {norm2}, weightSum);
 }
 
+// E_addl of texel 0 at x with x_i stepped by +h and by -h.
+std::pair<double, double> evaluateStepped(const SmoothnessPrior& prior, const ParameterLayout& L,
+                                          std::vector<double>& x, int i, double h) {
+  const double x0 = x[i];
+  x[i] = x0 + h;
+  const double plus = prior.evaluate(L, 0, x.data(), nullptr, BlockMask::all());
+  x[i] = x0 - h;
+  const double minus = prior.evaluate(L, 0, x.data(), nullptr, BlockMask::all());
+  x[i] = x0;
+  return {plus, minus};
+}
+
 // Central differences of evaluate() against its analytic gradient, every
 // parameter; the step is relative to the parameter so unnormalised centres
 // are stepped alike.
@@ -53,12 +66,8 @@ void expectGradientMatches(const SmoothnessPrior& prior, const ParameterLayout& 
   for (double v : g) gInf = std::max(gInf, std::abs(v));
   ASSERT_GT(gInf, 0.0);
   for (int i = 0; i < L.size(); ++i) {
-    const double x0 = x[i], h = 1e-5 * std::max(1.0, std::abs(x0));
-    x[i] = x0 + h;
-    const double fPlus = prior.evaluate(L, 0, x.data(), nullptr, BlockMask::all());
-    x[i] = x0 - h;
-    const double fMinus = prior.evaluate(L, 0, x.data(), nullptr, BlockMask::all());
-    x[i] = x0;
+    const double h = 1e-5 * std::max(1.0, std::abs(x[i]));
+    const auto [fPlus, fMinus] = evaluateStepped(prior, L, x, i, h);
     const double fd = (fPlus - fMinus) / (2.0 * h);
     EXPECT_NEAR(g[i], fd, 1e-6 * (std::abs(g[i]) + 1e-3 * gInf)) << "parameter " << i;
   }
@@ -123,12 +132,8 @@ TEST_P(SmoothnessGradient, HessianDiagonalMatchesSecondDifferences) {
     std::vector<double> x = h.x;
     const double f0 = prior.evaluate(L, 0, x.data(), nullptr, BlockMask::all());
     for (int i = 0; i < L.size(); ++i) {
-      const double x0 = x[i], step = 1e-4 * std::max(1.0, std::abs(x0));
-      x[i] = x0 + step;
-      const double fPlus = prior.evaluate(L, 0, x.data(), nullptr, BlockMask::all());
-      x[i] = x0 - step;
-      const double fMinus = prior.evaluate(L, 0, x.data(), nullptr, BlockMask::all());
-      x[i] = x0;
+      const double step = 1e-4 * std::max(1.0, std::abs(x[i]));
+      const auto [fPlus, fMinus] = evaluateStepped(prior, L, x, i, step);
       const double second = (fPlus - 2.0 * f0 + fMinus) / (step * step);
       const double tolerance =
           1e-5 * (std::abs(closed[i]) + 1e-3 * hInf) + 1e-14 * f0 / (step * step);
