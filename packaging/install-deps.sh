@@ -14,7 +14,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format
   libepoxy-dev libegl-dev libgl-dev libegl1 libegl-mesa0 libgl1-mesa-dri
-  fonts-dejavu-core
+  libcairo2-dev fonts-dejavu-core
   qt6-base-dev qt6-base-dev-tools qt6-charts-dev qt6-svg-dev libqt6opengl6-dev
   libvulkan-dev qt6-qpa-plugins xvfb xauth
   dpkg-dev desktop-file-utils appstream
@@ -23,7 +23,8 @@ PACKAGES=(
 # package looks for the Vulkan headers); its Qt Test tests that need GL run under
 # Xvfb (xvfb-run needs xauth). Packaging: dpkg-shlibdeps (dpkg-dev) for
 # `cpack -G DEB`, and the validators of the .desktop and AppStream files.
-# fonts-dejavu-core: the text of `lobe report`'s PNG plots (OpenImageIO render_text).
+# Cairo (libcairo2-dev) draws `lobe report`'s SVG and PNG plots; fonts-dejavu-core is
+# their font.
 # OpenGL 4.3 through libepoxy and EGL: Mesa's llvmpipe (libgl1-mesa-dri) gives a
 # headless GL 4.5 core context on machines without a GPU, so the GPU tests run in CI.
 # `install-deps.sh --packages P...` installs just those, the same way

@@ -1,7 +1,8 @@
 // The error-against-time plot of `lobe report`: the model built from report JSON (curves, final
-// figures, axes and ticks), the bad-input contract, and both writers checked on their output
-// (the SVG's elements and coordinates, the PNG's pixels along the curve).
+// figures, axes and ticks), the bad-input contract, and the drawing checked on both outputs (the
+// SVG's paths and glyph positions, the PNG's pixels along the curves and where text is).
 
+#include "SvgPaths.h"
 #include "TempDir.h"
 #include "lobe/metrics/ErrorTimePlot.h"
 
@@ -25,8 +26,15 @@
 namespace lobe::metrics {
 namespace {
 
+using lobe::testing::sameColour;
+using lobe::testing::svgGlyphOrigins;
+using lobe::testing::SvgPath;
+using lobe::testing::svgPaths;
+using lobe::testing::SvgPoint;
 using nlohmann::json;
 namespace fs = std::filesystem;
+
+constexpr std::array<float, 3> kBlack = {0.0f, 0.0f, 0.0f};
 
 json fitReport(const std::vector<std::pair<double, double>>& trace) {
   json j = {{"se_ratio_percent", 4.49},
@@ -56,21 +64,6 @@ std::string inputErrorOf(F f) {
   return "";
 }
 
-// The values of every `name="..."` attribute of each <tag ...> element, in document order.
-std::vector<std::string> attributes(const std::string& xml, const std::string& tag,
-                                    const std::string& name) {
-  std::vector<std::string> values;
-  const std::regex element("<" + tag + "\\b[^>]*>");
-  const std::regex attribute("\\b" + name + "=\"([^\"]*)\"");
-  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), element);
-       it != std::sregex_iterator(); ++it) {
-    const std::string e = it->str();
-    std::smatch m;
-    if (std::regex_search(e, m, attribute)) values.push_back(m[1]);
-  }
-  return values;
-}
-
 // Every element is closed in order (XML's nesting rule); comments and the declaration aside.
 bool tagsBalance(const std::string& xml) {
   std::vector<std::string> open;
@@ -87,17 +80,6 @@ bool tagsBalance(const std::string& xml) {
     }
   }
   return open.empty();
-}
-
-std::vector<std::pair<double, double>> parsePoints(const std::string& points) {
-  std::vector<std::pair<double, double>> xy;
-  std::istringstream in(points);
-  std::string pair;
-  while (in >> pair) {
-    const auto comma = pair.find(',');
-    xy.emplace_back(std::stod(pair.substr(0, comma)), std::stod(pair.substr(comma + 1)));
-  }
-  return xy;
 }
 
 class ErrorTimePlotFiles : public lobe::testing::TempDirTest<> {
@@ -298,46 +280,79 @@ ErrorTimePlot sampleplot() {
       "Error <against> time");
 }
 
-TEST(ErrorTimePlot, SvgHasOnePolylinePerCurveAtTheFramesCoordinates) {
+// Whether some glyph of the drawing's text has its origin within `tolerance` of (x, y).
+bool glyphNear(const std::vector<SvgPoint>& glyphs, double x, double y, double tolerance) {
+  return std::any_of(glyphs.begin(), glyphs.end(), [&](const SvgPoint& g) {
+    return std::abs(g.first - x) < tolerance && std::abs(g.second - y) < tolerance;
+  });
+}
+
+TEST(ErrorTimePlot, SvgDrawsEachCurveAtTheFramesCoordinates) {
   const ErrorTimePlot plot = sampleplot();
   const std::string svg = plot.svg(960, 600);
   EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
   EXPECT_NE(svg.find("<svg xmlns=\"http://www.w3.org/2000/svg\""), std::string::npos);
+  EXPECT_NE(svg.find("width=\"960\" height=\"600\" viewBox=\"0 0 960 600\""), std::string::npos);
   EXPECT_TRUE(tagsBalance(svg));
-  EXPECT_NE(svg.find(">wall time (s)</text>"), std::string::npos);
-  EXPECT_NE(svg.find(">SE ratio (%)</text>"), std::string::npos);
-  EXPECT_NE(svg.find(">Error &lt;against&gt; time</text>"), std::string::npos);
+  EXPECT_EQ(svg.substr(svg.size() - 7), "</svg>\n");
+  // The text, drawn as glyph outlines, is also the SVG's title and description.
+  EXPECT_NE(svg.find("<title>Error &lt;against&gt; time</title>"), std::string::npos);
+  EXPECT_NE(svg.find("<desc>SE ratio (%) against wall time (s)\n"), std::string::npos);
   for (std::size_t i = 0; i < plot.runs().size(); ++i) {
     std::string escaped = plot.legendText(i);
     for (std::size_t p = escaped.find('&'); p != std::string::npos; p = escaped.find('&', p + 1))
       escaped.replace(p, 1, "&amp;");
-    EXPECT_NE(svg.find(">" + escaped + "</text>"), std::string::npos) << escaped;
+    EXPECT_NE(svg.find("\n" + escaped + "\n"), std::string::npos) << escaped;
   }
 
-  const std::vector<std::string> points = attributes(svg, "polyline", "points");
-  ASSERT_EQ(points.size(), 2u);  // the point run is a marker, not a polyline
-  const std::vector<std::string> strokes = attributes(svg, "polyline", "stroke");
+  // Each curve is one path in its run's colour, with a vertex per sample at the frame's
+  // coordinates; the other path of that colour and width is its legend sample.
   const ErrorTimePlot::Frame f = plot.frame(960, 600);
+  const std::vector<SvgPath> paths = svgPaths(svg);
   for (std::size_t i = 0; i < 2; ++i) {
-    EXPECT_EQ(strokes[i], ErrorTimePlot::colourHex(i));
-    const auto xy = parsePoints(points[i]);
-    ASSERT_EQ(xy.size(), plot.runs()[i].curve.size());
-    for (std::size_t k = 0; k < xy.size(); ++k) {
-      EXPECT_NEAR(xy[k].first, f.x(plot.runs()[i].curve[k].t), 0.006);
-      EXPECT_NEAR(xy[k].second, f.y(plot.runs()[i].curve[k].seRatioPercent), 0.006);
+    std::vector<SvgPath> lines;
+    for (const SvgPath& p : paths)
+      if (sameColour(p.stroke, ErrorTimePlot::colour(i)) && !p.fill && p.strokeWidth == 1.8)
+        lines.push_back(p);
+    ASSERT_EQ(lines.size(), 2u) << "run " << i;
+    const auto& curve = plot.runs()[i].curve;
+    ASSERT_EQ(lines[0].vertices.size(), curve.size()) << "run " << i;
+    for (std::size_t k = 0; k < curve.size(); ++k) {
+      EXPECT_NEAR(lines[0].vertices[k].first, f.x(curve[k].t), 0.01);
+      EXPECT_NEAR(lines[0].vertices[k].second, f.y(curve[k].seRatioPercent), 0.01);
     }
+    const double row = f.legendTop + (double(i) + 0.5) * f.legendLineHeight;
+    ASSERT_EQ(lines[1].vertices.size(), 2u);
+    EXPECT_NEAR(lines[1].vertices[0].second, row, 0.01);
+    EXPECT_NEAR(lines[1].vertices[1].second, row, 0.01);
   }
-  // The marker: a square centred on the point, in the third colour.
-  bool marker = false;
-  const std::regex rect("<rect x=\"([0-9.]+)\" y=\"([0-9.]+)\" width=\"([0-9.]+)\"[^>]*fill=\"" +
-                        ErrorTimePlot::colourHex(2) + "\"");
-  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), rect); it != std::sregex_iterator();
-       ++it) {
-    const double x = std::stod((*it)[1]), y = std::stod((*it)[2]), w = std::stod((*it)[3]);
-    if (std::abs(x + w / 2 - f.x(5.0)) < 0.01 && std::abs(y + w / 2 - f.y(2.0)) < 0.01)
-      marker = true;
+  // The point run: a square in the third colour outlined in black centred on the point, and
+  // its legend sample.
+  std::vector<SvgPoint> markers;
+  for (const SvgPath& p : paths)
+    if (sameColour(p.fill, ErrorTimePlot::colour(2)) && sameColour(p.stroke, kBlack))
+      markers.push_back(p.centre());
+  ASSERT_EQ(markers.size(), 2u);
+  EXPECT_NEAR(markers[0].first, f.x(5.0), 0.01);
+  EXPECT_NEAR(markers[0].second, f.y(2.0), 0.01);
+
+  // Text: the title centred above the plot area, each legend row beside its sample, and the
+  // labelled ticks of the error axis to the left of the frame.
+  const std::vector<SvgPoint> glyphs = svgGlyphOrigins(svg);
+  const double fs = f.fontSize;
+  EXPECT_TRUE(std::any_of(glyphs.begin(), glyphs.end(), [&](const SvgPoint& g) {
+    return std::abs(g.second - (f.top - fs)) < 0.01 && g.first < 480 && g.first > 200;
+  }));
+  for (std::size_t i = 0; i < plot.runs().size(); ++i)
+    EXPECT_TRUE(glyphNear(glyphs, f.left + 3.2 * fs,
+                          f.legendTop + (double(i) + 0.5) * f.legendLineHeight + 0.35 * fs, 0.01))
+        << "legend row " << i;
+  for (const PlotTick& t : f.error.ticks) {
+    if (t.label.empty()) continue;
+    EXPECT_TRUE(std::any_of(glyphs.begin(), glyphs.end(), [&](const SvgPoint& g) {
+      return std::abs(g.second - (f.y(t.value) + 0.35 * fs)) < 0.01 && g.first < f.left;
+    })) << t.label;
   }
-  EXPECT_TRUE(marker);
 }
 
 TEST_F(ErrorTimePlotFiles, PngHasTheRequestedSizeAndInkAlongTheCurves) {
@@ -386,6 +401,23 @@ TEST_F(ErrorTimePlotFiles, PngHasTheRequestedSizeAndInkAlongTheCurves) {
   }
   const auto marker = inkiest(f.x(5.0), f.y(2.0));
   EXPECT_LT(marker[0] + marker[1] + marker[2], 2.4f);
+  // Text: dark pixels where each legend row's text and the error axis' title are drawn.
+  auto darkIn = [&](double x0, double y0, double x1, double y1) {
+    for (int y = int(y0); y <= int(y1); ++y)
+      for (int x = int(x0); x <= int(x1); ++x) {
+        const auto c = rgb(x, y);
+        if (c[0] + c[1] + c[2] < 1.0f) return true;
+      }
+    return false;
+  };
+  const double fs = f.fontSize;
+  for (std::size_t i = 0; i < plot.runs().size(); ++i) {
+    const double baseline = f.legendTop + (double(i) + 0.5) * f.legendLineHeight + 0.35 * fs;
+    EXPECT_TRUE(darkIn(f.left + 3.2 * fs, baseline - 0.8 * fs, f.left + 8 * fs, baseline))
+        << "legend row " << i;
+  }
+  EXPECT_TRUE(
+      darkIn(0.5 * fs, (f.top + f.bottom) / 2 - 2 * fs, 1.4 * fs, (f.top + f.bottom) / 2 + 2 * fs));
   // No curve comes near the top right of the plot area: background there.
   const auto empty = rgb(int(f.right) - 20, int(f.top) + 20);
   EXPECT_GT(empty[0] + empty[1] + empty[2], 2.9f);
@@ -397,7 +429,12 @@ TEST_F(ErrorTimePlotFiles, SvgFileEqualsTheString) {
   plot.write(out, 640, 400);
   std::ifstream in(out);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  EXPECT_EQ(text, plot.svg(640, 400));
+  // Cairo numbers the surfaces of a process in turn ("surface1", "surface2", ...): the two
+  // drawings differ in that name only.
+  const std::regex surface("id=\"surface[0-9]+\"");
+  EXPECT_EQ(std::regex_replace(text, surface, "id=\"surface\""),
+            std::regex_replace(plot.svg(640, 400), surface, "id=\"surface\""));
+  EXPECT_NE(text.find("<svg xmlns=\"http://www.w3.org/2000/svg\""), std::string::npos);
 }
 
 }  // namespace
@@ -443,13 +480,25 @@ TEST(ErrorTimePlotLevels, CoarseLevelsEndPointsAreKeptAndDrawn) {
   EXPECT_EQ(run.levelEnds[1].label, "2x2");
   const lobe::metrics::ErrorTimePlot plot({run}, "");
   EXPECT_LE(plot.errorAxis().lo, 0.3) << "the error axis reaches the lowest end point";
+  // Each end point: a white disc ringed in the run's colour, its label above to the right.
   const std::string svg = plot.svg(640, 400);
-  std::size_t count = 0;
-  for (std::size_t at = svg.find("class=\"level-end\""); at != std::string::npos;
-       at = svg.find("class=\"level-end\"", at + 1))
-    ++count;
-  EXPECT_EQ(count, 2u);
-  EXPECT_NE(svg.find(">2x2</text>"), std::string::npos);
+  const lobe::metrics::ErrorTimePlot::Frame f = plot.frame(640, 400);
+  std::vector<lobe::testing::SvgPoint> rings;
+  for (const lobe::testing::SvgPath& p : lobe::testing::svgPaths(svg))
+    if (lobe::testing::sameColour(p.fill, std::array<float, 3>{1, 1, 1}) &&
+        lobe::testing::sameColour(p.stroke, lobe::metrics::ErrorTimePlot::colour(0)))
+      rings.push_back(p.centre());
+  ASSERT_EQ(rings.size(), 2u);
+  const std::vector<lobe::testing::SvgPoint> glyphs = lobe::testing::svgGlyphOrigins(svg);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const lobe::metrics::PlotLevelEnd& e = run.levelEnds[k];
+    EXPECT_NEAR(rings[k].first, f.x(e.t), 0.01);
+    EXPECT_NEAR(rings[k].second, f.y(e.seRatioPercent), 0.01);
+    EXPECT_TRUE(std::any_of(glyphs.begin(), glyphs.end(), [&](const lobe::testing::SvgPoint& g) {
+      return std::abs(g.first - (f.x(e.t) + 0.4 * f.fontSize)) < 0.01 &&
+             std::abs(g.second - (f.y(e.seRatioPercent) - 0.4 * f.fontSize)) < 0.01;
+    })) << e.label;
+  }
 }
 
 }  // namespace

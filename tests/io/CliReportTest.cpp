@@ -15,6 +15,8 @@
 #include <vector>
 
 #include "CliRun.h"
+#include "SvgPaths.h"
+#include "lobe/metrics/ErrorTimePlot.h"
 
 namespace {
 
@@ -54,15 +56,6 @@ class CliReport : public lobe::testing::CliSuiteTest<CliReport> {
   static inline CliResult setup_;
 };
 
-std::vector<std::string> pointsAttributes(const std::string& svg) {
-  std::vector<std::string> values;
-  const std::regex polyline("<polyline[^>]*points=\"([^\"]*)\"");
-  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), polyline);
-       it != std::sregex_iterator(); ++it)
-    values.push_back((*it)[1]);
-  return values;
-}
-
 TEST_F(CliReport, SvgDrawsBothFitsAndBothBaselines) {
   const std::string svg = path("plot.svg");
   const CliResult r = lobe("report " + runs() + " -o " + svg + " --title 'Default sample, 4x4'" +
@@ -70,34 +63,51 @@ TEST_F(CliReport, SvgDrawsBothFitsAndBothBaselines) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out, svg + "\n");
   const std::string text = slurp(svg);
-  // One polyline per fit, with one vertex per trace sample of the finest level.
-  const std::vector<std::string> points = pointsAttributes(text);
-  ASSERT_EQ(points.size(), 2u);
+  // One path per fit in its colour, with a vertex per trace sample of the finest level (Cairo
+  // merges collinear segments, so at most that many), beside its legend sample.
+  const std::vector<lobe::testing::SvgPath> paths = lobe::testing::svgPaths(text);
   const json opt = json::parse(slurp(path("opt.json")));
   const json fixed = json::parse(slurp(path("fixed.json")));
-  auto vertices = [](const std::string& p) {
-    return std::count(p.begin(), p.end(), ',');  // one comma per "x,y"
-  };
   auto finestSamples = [](const json& report) {
     int finest = 0;
     for (const json& s : report.at("trace")) finest = std::max(finest, s.at("level").get<int>());
-    long n = 0;
+    std::size_t n = 0;
     for (const json& s : report.at("trace")) n += s.at("level").get<int>() == finest;
     return n;
   };
-  EXPECT_EQ(vertices(points[0]), finestSamples(opt));
-  EXPECT_EQ(vertices(points[1]), finestSamples(fixed));
-  EXPECT_NE(text.find(">wall time (s)</text>"), std::string::npos);
-  EXPECT_NE(text.find(">SE ratio (%)</text>"), std::string::npos);
-  EXPECT_NE(text.find(">Default sample, 4x4</text>"), std::string::npos);
+  const std::size_t samples[2] = {finestSamples(opt), finestSamples(fixed)};
+  for (std::size_t i = 0; i < 2; ++i) {
+    std::vector<std::size_t> vertices;
+    for (const lobe::testing::SvgPath& p : paths)
+      if (lobe::testing::sameColour(p.stroke, lobe::metrics::ErrorTimePlot::colour(i)) &&
+          p.strokeWidth == 1.8)
+        vertices.push_back(p.vertices.size());
+    ASSERT_EQ(vertices.size(), 2u) << "fit " << i;
+    EXPECT_GE(vertices[0], 2u) << "fit " << i;
+    EXPECT_LE(vertices[0], samples[i]) << "fit " << i;
+    EXPECT_EQ(vertices[1], 2u) << "fit " << i;
+  }
+  // The two baselines: a square each on the plot and in the legend.
+  for (std::size_t i = 2; i < 4; ++i)
+    EXPECT_EQ(std::count_if(paths.begin(), paths.end(),
+                            [&](const lobe::testing::SvgPath& p) {
+                              return lobe::testing::sameColour(
+                                  p.fill, lobe::metrics::ErrorTimePlot::colour(i));
+                            }),
+              2)
+        << "baseline " << i;
+  // The text is drawn as glyphs, and is the title and the description of the SVG.
+  EXPECT_GT(lobe::testing::svgGlyphOrigins(text).size(), 100u);
+  EXPECT_NE(text.find("<desc>SE ratio (%) against wall time (s)\n"), std::string::npos);
+  EXPECT_NE(text.find("<title>Default sample, 4x4</title>"), std::string::npos);
   // Legend rows carry the labels and the final figures of each report.
   // Three significant digits, as the legend writes them.
   const double final = opt.at("se_ratio_percent").get<double>();
   char se[32];
   std::snprintf(se, sizeof se, final >= 10 ? "%.1f" : final >= 1 ? "%.2f" : "%.3g", final);
-  EXPECT_NE(text.find(">optimized:  SE " + std::string(se) + " %"), std::string::npos) << se;
-  EXPECT_NE(text.find(">PCA:  SE "), std::string::npos);
-  EXPECT_NE(text.find(">Tucker:  SE "), std::string::npos);
+  EXPECT_NE(text.find("\noptimized:  SE " + std::string(se) + " %"), std::string::npos) << se;
+  EXPECT_NE(text.find("\nPCA:  SE "), std::string::npos);
+  EXPECT_NE(text.find("\nTucker:  SE "), std::string::npos);
   EXPECT_EQ(text.substr(text.size() - 7), "</svg>\n");
 }
 
@@ -116,8 +126,8 @@ TEST_F(CliReport, DefaultLabelsNameTheFileAndTheFit) {
   const std::string svg = path("default.svg");
   ASSERT_EQ(lobe("report " + path("opt.json") + " " + path("fixed.json") + " -o " + svg).code, 0);
   const std::string text = slurp(svg);
-  EXPECT_NE(text.find(">opt.json J=2 Np=3 optimized cpu:  SE "), std::string::npos);
-  EXPECT_NE(text.find(">fixed.json J=2 Np=3 fixed cpu:  SE "), std::string::npos);
+  EXPECT_NE(text.find("\nopt.json J=2 Np=3 optimized cpu:  SE "), std::string::npos);
+  EXPECT_NE(text.find("\nfixed.json J=2 Np=3 fixed cpu:  SE "), std::string::npos);
 }
 
 TEST_F(CliReport, BadInputIsExitTwoWithOneLineNamingTheFileAndKey) {

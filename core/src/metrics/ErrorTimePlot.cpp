@@ -1,19 +1,16 @@
+// The model of an ErrorTimePlot: runs read from reports, the axes, the pixel frame, legend rows
+// and colours. ErrorTimePlotDrawing.cpp draws it.
+
 #include "lobe/metrics/ErrorTimePlot.h"
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
-
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <sstream>
 
 #include "lobe/util/Error.h"
-#include "lobe/util/Log.h"
 
 namespace lobe::metrics {
 namespace {
@@ -36,32 +33,6 @@ std::string format(const char* spec, double value) {
 // Tick labels: up to 6 significant digits, no trailing zeros ("0.3", "1000", "1e-05").
 std::string tickLabel(double value) {
   return format("%.6g", value);
-}
-
-std::string escapeXml(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&apos;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
 }
 
 // 1, 2 or 5 times a power of ten, the smallest not below `raw` (Heckbert's nice numbers).
@@ -148,20 +119,6 @@ std::string defaultLabel(const json& report, const std::string& file) {
   add("parameterization", "");
   add("backend", "");
   return name;
-}
-
-// The first font OpenImageIO can load: DejaVu Sans by path (Debian's fonts-dejavu-core), then by
-// name through OIIO's font search, then OIIO's own default. None: the PNG has no text.
-const std::optional<std::string>& plotFont() {
-  static const std::optional<std::string> font = []() -> std::optional<std::string> {
-    for (const char* candidate :
-         {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "DejaVuSans", "DejaVuSans.ttf", ""})
-      if (OIIO::ImageBufAlgo::text_size("0", 16, candidate).defined()) return candidate;
-    lobe::log::warning(
-        "report: no TrueType font found (install fonts-dejavu-core); the PNG has no text");
-    return std::nullopt;
-  }();
-  return font;
 }
 
 }  // namespace
@@ -399,278 +356,6 @@ ErrorTimePlot::Frame ErrorTimePlot::frame(int width, int height) const {
   f.bottom = std::max(f.bottom, f.top + 10.0);
   f.legendTop = f.bottom + 3.5 * f.fontSize;
   return f;
-}
-
-std::string ErrorTimePlot::svg(int width, int height) const {
-  const Frame f = frame(width, height);
-  const double fs = f.fontSize;
-  std::ostringstream o;
-  o.setf(std::ios::fixed);
-  o.precision(2);
-  o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-    << "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" << width
-    << "\" height=\"" << height << "\" viewBox=\"0 0 " << width << " " << height
-    << "\" font-family=\"DejaVu Sans, Verdana, sans-serif\" font-size=\"" << fs << "\">\n";
-  o << "<rect x=\"0\" y=\"0\" width=\"" << width << "\" height=\"" << height
-    << "\" fill=\"#ffffff\"/>\n";
-  if (!title_.empty())
-    o << "<text class=\"title\" x=\"" << width / 2.0 << "\" y=\"" << f.top - fs
-      << "\" text-anchor=\"middle\" font-size=\"" << 1.25 * fs << "\" font-weight=\"bold\">"
-      << escapeXml(title_) << "</text>\n";
-
-  // Grid and ticks: major (labelled) ticks get a grid line, minor ones a short mark.
-  o << "<g class=\"grid\" stroke=\"#e0e0e0\" stroke-width=\"1\">\n";
-  for (const PlotTick& t : f.time.ticks)
-    o << "<line x1=\"" << f.x(t.value) << "\" y1=\"" << f.top << "\" x2=\"" << f.x(t.value)
-      << "\" y2=\"" << f.bottom << "\"/>\n";
-  for (const PlotTick& t : f.error.ticks)
-    if (!t.label.empty())
-      o << "<line x1=\"" << f.left << "\" y1=\"" << f.y(t.value) << "\" x2=\"" << f.right
-        << "\" y2=\"" << f.y(t.value) << "\"/>\n";
-  o << "</g>\n<g class=\"ticks\" stroke=\"#000000\" stroke-width=\"1\">\n";
-  for (const PlotTick& t : f.time.ticks)
-    o << "<line x1=\"" << f.x(t.value) << "\" y1=\"" << f.bottom << "\" x2=\"" << f.x(t.value)
-      << "\" y2=\"" << f.bottom + (t.label.empty() ? 0.25 : 0.5) * fs << "\"/>\n";
-  for (const PlotTick& t : f.error.ticks)
-    o << "<line x1=\"" << f.left - (t.label.empty() ? 0.25 : 0.5) * fs << "\" y1=\"" << f.y(t.value)
-      << "\" x2=\"" << f.left << "\" y2=\"" << f.y(t.value) << "\"/>\n";
-  o << "</g>\n<g class=\"tick-labels\" fill=\"#000000\">\n";
-  for (const PlotTick& t : f.time.ticks)
-    if (!t.label.empty())
-      o << "<text x=\"" << f.x(t.value) << "\" y=\"" << f.bottom + 1.6 * fs
-        << "\" text-anchor=\"middle\">" << escapeXml(t.label) << "</text>\n";
-  for (const PlotTick& t : f.error.ticks)
-    if (!t.label.empty())
-      o << "<text x=\"" << f.left - 0.8 * fs << "\" y=\"" << f.y(t.value) + 0.35 * fs
-        << "\" text-anchor=\"end\">" << escapeXml(t.label) << "</text>\n";
-  o << "</g>\n";
-  o << "<text class=\"axis-title\" x=\"" << (f.left + f.right) / 2 << "\" y=\""
-    << f.bottom + 3.0 * fs << "\" text-anchor=\"middle\">" << escapeXml(f.time.title)
-    << "</text>\n";
-  o << "<text class=\"axis-title\" transform=\"translate(" << 1.4 * fs << " "
-    << (f.top + f.bottom) / 2 << ") rotate(-90)\" text-anchor=\"middle\">"
-    << escapeXml(f.error.title) << "</text>\n";
-  o << "<rect class=\"frame\" x=\"" << f.left << "\" y=\"" << f.top << "\" width=\""
-    << f.right - f.left << "\" height=\"" << f.bottom - f.top
-    << "\" fill=\"none\" stroke=\"#000000\"/>\n";
-
-  // Curves and markers, clipped to the plot area.
-  o << "<clipPath id=\"plot-area\"><rect x=\"" << f.left << "\" y=\"" << f.top << "\" width=\""
-    << f.right - f.left << "\" height=\"" << f.bottom - f.top << "\"/></clipPath>\n";
-  o << "<g class=\"runs\" clip-path=\"url(#plot-area)\">\n";
-  const double marker = 0.4 * fs;  // half the side of a point run's square
-  for (std::size_t i = 0; i < runs_.size(); ++i) {
-    const PlotRun& run = runs_[i];
-    if (run.isPoint) {
-      const PlotPoint& p = run.curve.front();
-      o << "<rect x=\"" << f.x(p.t) - marker << "\" y=\"" << f.y(p.seRatioPercent) - marker
-        << "\" width=\"" << 2 * marker << "\" height=\"" << 2 * marker << "\" fill=\""
-        << colourHex(i) << "\" stroke=\"#000000\"/>\n";
-      continue;
-    }
-    o << "<polyline fill=\"none\" stroke=\"" << colourHex(i)
-      << "\" stroke-width=\"1.8\" stroke-linejoin=\"round\" points=\"";
-    for (std::size_t k = 0; k < run.curve.size(); ++k)
-      o << (k ? " " : "") << f.x(run.curve[k].t) << "," << f.y(run.curve[k].seRatioPercent);
-    o << "\"/>\n";
-    for (const PlotLevelEnd& e : run.levelEnds)
-      o << "<g class=\"level-end\"><circle cx=\"" << f.x(e.t) << "\" cy=\"" << f.y(e.seRatioPercent)
-        << "\" r=\"" << 0.3 * fs << "\" fill=\"#ffffff\" stroke=\"" << colourHex(i)
-        << "\" stroke-width=\"1.5\"/><text x=\"" << f.x(e.t) + 0.4 * fs << "\" y=\""
-        << f.y(e.seRatioPercent) - 0.4 * fs << "\" font-size=\"" << 0.75 * fs << "\">" << e.label
-        << "</text></g>\n";
-  }
-  o << "</g>\n";
-
-  // Legend: a sample of each run's line or marker, then its label and final figures.
-  o << "<g class=\"legend\">\n";
-  for (std::size_t i = 0; i < runs_.size(); ++i) {
-    const double y = f.legendTop + (double(i) + 0.5) * f.legendLineHeight;
-    if (runs_[i].isPoint)
-      o << "<rect x=\"" << f.left + 1.25 * fs - marker << "\" y=\"" << y - marker << "\" width=\""
-        << 2 * marker << "\" height=\"" << 2 * marker << "\" fill=\"" << colourHex(i)
-        << "\" stroke=\"#000000\"/>\n";
-    else
-      o << "<line x1=\"" << f.left << "\" y1=\"" << y << "\" x2=\"" << f.left + 2.5 * fs
-        << "\" y2=\"" << y << "\" stroke=\"" << colourHex(i) << "\" stroke-width=\"1.8\"/>\n";
-    o << "<text x=\"" << f.left + 3.2 * fs << "\" y=\"" << y + 0.35 * fs << "\">"
-      << escapeXml(legendText(i)) << "</text>\n";
-  }
-  o << "</g>\n</svg>\n";
-  return o.str();
-}
-
-namespace {
-
-// Draws into an RGB float canvas supersampled `scale` times; coordinates are the frame's pixels.
-class Canvas {
- public:
-  Canvas(int width, int height, int scale)
-      : scale_(scale),
-        image_(OIIO::ImageSpec(width * scale, height * scale, 3, OIIO::TypeDesc::FLOAT)) {
-    OIIO::ImageBufAlgo::fill(image_, {1.0f, 1.0f, 1.0f});
-  }
-
-  // A line `thickness` final pixels wide, as parallel one-pixel lines of the supersampled image.
-  void line(double x0, double y0, double x1, double y1, const std::array<float, 3>& c,
-            double thickness, OIIO::ROI clip = {}) {
-    const int half = std::max(0, int(std::lround(thickness * scale_ / 2.0)) - 1);
-    const bool steep = std::fabs(y1 - y0) > std::fabs(x1 - x0);
-    for (int d = -half; d <= half; ++d) {
-      const int dx = steep ? d : 0, dy = steep ? 0 : d;
-      OIIO::ImageBufAlgo::render_line(image_, px(x0) + dx, px(y0) + dy, px(x1) + dx, px(y1) + dy, c,
-                                      false, clip);
-    }
-  }
-
-  void box(double x0, double y0, double x1, double y1, const std::array<float, 3>& c, bool fill) {
-    OIIO::ImageBufAlgo::render_box(image_, px(x0), px(y0), px(x1), px(y1), c, fill);
-  }
-
-  OIIO::ROI clip(double x0, double y0, double x1, double y1) const {
-    return OIIO::ROI(px(x0), px(x1) + 1, px(y0), px(y1) + 1, 0, 1, 0, 3);
-  }
-
-  void text(double x, double y, const std::string& s, double size,
-            OIIO::ImageBufAlgo::TextAlignX ax, OIIO::ImageBufAlgo::TextAlignY ay) {
-    const auto& font = plotFont();
-    if (!font || s.empty()) return;
-    const std::array<float, 3> black = {0.0f, 0.0f, 0.0f};
-    OIIO::ImageBufAlgo::render_text(image_, px(x), px(y), s, int(std::lround(size * scale_)), *font,
-                                    black, ax, ay);
-  }
-
-  // Text reading bottom to top, centred on (x, y): drawn upright on its own white image, turned
-  // a quarter counter-clockwise, and pasted.
-  void verticalText(double x, double y, const std::string& s, double size) {
-    const auto& font = plotFont();
-    if (!font || s.empty()) return;
-    const int pixels = int(std::lround(size * scale_));
-    const OIIO::ROI extent = OIIO::ImageBufAlgo::text_size(s, pixels, *font);
-    if (!extent.defined()) return;
-    const int pad = pixels / 4;
-    OIIO::ImageBuf upright(OIIO::ImageSpec(extent.width() + 2 * pad, extent.height() + 2 * pad, 3,
-                                           OIIO::TypeDesc::FLOAT));
-    OIIO::ImageBufAlgo::fill(upright, {1.0f, 1.0f, 1.0f});
-    const std::array<float, 3> black = {0.0f, 0.0f, 0.0f};
-    OIIO::ImageBufAlgo::render_text(upright, pad - extent.xbegin, pad - extent.ybegin, s, pixels,
-                                    *font, black);
-    OIIO::ImageBuf turned = OIIO::ImageBufAlgo::rotate270(upright);
-    turned.set_origin(0, 0);
-    const int w = turned.spec().width, h = turned.spec().height;
-    OIIO::ImageBufAlgo::paste(image_, px(x) - w / 2, px(y) - h / 2, 0, 0, turned);
-  }
-
-  // Filtered down to the final size (the supersampling is the anti-aliasing) and written as
-  // 8-bit sRGB: the colours are display values already.
-  void write(const std::string& path, int width, int height) const {
-    OIIO::ImageBuf out =
-        OIIO::ImageBufAlgo::resize(image_, "", 0.0f, OIIO::ROI(0, width, 0, height, 0, 1, 0, 3));
-    // The resampling filter rings slightly past [0, 1] at hard edges.
-    out = OIIO::ImageBufAlgo::clamp(out, 0.0f, 1.0f);
-    out.set_write_format(OIIO::TypeDesc::UINT8);
-    if (out.has_error() || !out.write(path))
-      throw lobe::WorkError(path + ": cannot write PNG (" + out.geterror() + ")");
-  }
-
- private:
-  int px(double v) const { return int(std::lround(v * scale_)); }
-  int scale_;
-  OIIO::ImageBuf image_;
-};
-
-}  // namespace
-
-void ErrorTimePlot::writePng(const std::string& path, int width, int height) const {
-  using AlignX = OIIO::ImageBufAlgo::TextAlignX;
-  using AlignY = OIIO::ImageBufAlgo::TextAlignY;
-  // Two samples per pixel and direction smooth the lines and text well enough at under half the
-  // time of four (measured: 1.0 s against 2.3 s of CPU for a 960 x 600 plot).
-  constexpr int kSupersampling = 2;
-  const Frame f = frame(width, height);
-  const double fs = f.fontSize;
-  const std::array<float, 3> black = {0.0f, 0.0f, 0.0f}, grid = {0.88f, 0.88f, 0.88f};
-  Canvas canvas(width, height, kSupersampling);
-
-  for (const PlotTick& t : f.time.ticks)
-    canvas.line(f.x(t.value), f.top, f.x(t.value), f.bottom, grid, 1.0);
-  for (const PlotTick& t : f.error.ticks)
-    if (!t.label.empty()) canvas.line(f.left, f.y(t.value), f.right, f.y(t.value), grid, 1.0);
-  for (const PlotTick& t : f.time.ticks) {
-    canvas.line(f.x(t.value), f.bottom, f.x(t.value),
-                f.bottom + (t.label.empty() ? 0.25 : 0.5) * fs, black, 1.0);
-    if (!t.label.empty())
-      canvas.text(f.x(t.value), f.bottom + 1.6 * fs, t.label, fs, AlignX::Center, AlignY::Baseline);
-  }
-  for (const PlotTick& t : f.error.ticks) {
-    canvas.line(f.left - (t.label.empty() ? 0.25 : 0.5) * fs, f.y(t.value), f.left, f.y(t.value),
-                black, 1.0);
-    if (!t.label.empty())
-      canvas.text(f.left - 0.8 * fs, f.y(t.value) + 0.35 * fs, t.label, fs, AlignX::Right,
-                  AlignY::Baseline);
-  }
-  canvas.text((f.left + f.right) / 2, f.bottom + 3.0 * fs, f.time.title, fs, AlignX::Center,
-              AlignY::Baseline);
-  canvas.verticalText(1.0 * fs, (f.top + f.bottom) / 2, f.error.title, fs);
-  if (!title_.empty())
-    canvas.text(width / 2.0, f.top - fs, title_, 1.25 * fs, AlignX::Center, AlignY::Baseline);
-
-  const OIIO::ROI plotArea = canvas.clip(f.left, f.top, f.right, f.bottom);
-  const double marker = 0.4 * fs;
-  for (std::size_t i = 0; i < runs_.size(); ++i) {
-    const PlotRun& run = runs_[i];
-    if (run.isPoint) continue;  // markers go on top of every curve
-    for (std::size_t k = 1; k < run.curve.size(); ++k)
-      canvas.line(f.x(run.curve[k - 1].t), f.y(run.curve[k - 1].seRatioPercent),
-                  f.x(run.curve[k].t), f.y(run.curve[k].seRatioPercent), colour(i), 1.8, plotArea);
-    if (run.curve.size() == 1) {  // a one-sample trace is still visible
-      const double x = f.x(run.curve[0].t), y = f.y(run.curve[0].seRatioPercent);
-      canvas.box(x - 1, y - 1, x + 1, y + 1, colour(i), true);
-    }
-    const double r = 0.3 * fs;
-    for (const PlotLevelEnd& e : run.levelEnds) {
-      const double x = f.x(e.t), y = f.y(e.seRatioPercent);
-      canvas.box(x - r, y - r, x + r, y + r, {1.0f, 1.0f, 1.0f}, true);
-      canvas.box(x - r, y - r, x + r, y + r, colour(i), false);
-      canvas.text(x + 0.4 * fs, y - 0.4 * fs, e.label, 0.75 * fs, AlignX::Left, AlignY::Baseline);
-    }
-  }
-  for (std::size_t i = 0; i < runs_.size(); ++i) {
-    if (!runs_[i].isPoint) continue;
-    const double x = f.x(runs_[i].curve[0].t), y = f.y(runs_[i].curve[0].seRatioPercent);
-    canvas.box(x - marker, y - marker, x + marker, y + marker, colour(i), true);
-    canvas.box(x - marker, y - marker, x + marker, y + marker, black, false);
-  }
-  canvas.box(f.left, f.top, f.right, f.bottom, black, false);
-
-  for (std::size_t i = 0; i < runs_.size(); ++i) {
-    const double y = f.legendTop + (double(i) + 0.5) * f.legendLineHeight;
-    if (runs_[i].isPoint) {
-      const double x = f.left + 1.25 * fs;
-      canvas.box(x - marker, y - marker, x + marker, y + marker, colour(i), true);
-      canvas.box(x - marker, y - marker, x + marker, y + marker, black, false);
-    } else {
-      canvas.line(f.left, y, f.left + 2.5 * fs, y, colour(i), 1.8);
-    }
-    canvas.text(f.left + 3.2 * fs, y + 0.35 * fs, legendText(i), fs, AlignX::Left,
-                AlignY::Baseline);
-  }
-  canvas.write(path, width, height);
-}
-
-void ErrorTimePlot::write(const std::string& path, int width, int height) const {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  if (ext == ".svg") {
-    const std::string text = svg(width, height);
-    std::ofstream out(path);
-    if (!out || !(out << text) || !out.flush()) throw lobe::WorkError(path + ": cannot write SVG");
-  } else if (ext == ".png") {
-    writePng(path, width, height);
-  } else {
-    throw lobe::InputError(path + ": unknown plot format '" + ext + "' (use .svg or .png)");
-  }
 }
 
 }  // namespace lobe::metrics

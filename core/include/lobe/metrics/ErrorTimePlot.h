@@ -2,8 +2,8 @@
 // The plot of error against run time behind `lobe report` (docs/CLI.md): one curve per fit report
 // (its `trace` of (t, se_ratio_percent)), one marker per single-point report (a baseline: just
 // `se_ratio_percent` and `fit_seconds`), a log-scale error axis, and a legend with each run's
-// final figures. The model is built once and drawn by two writers, SVG and PNG, through one
-// shared pixel frame, so both show the same plot.
+// final figures. The model is built once and drawn once, through Cairo, onto an SVG or a PNG
+// surface, so both files show the same plot.
 
 #include <array>
 #include <nlohmann/json.hpp>
@@ -56,7 +56,7 @@ struct PlotAxis {
 
 class ErrorTimePlot {
  public:
-  // The pixel geometry shared by both writers, for an image of width x height pixels.
+  // The pixel geometry of the drawing, for an image of width x height pixels.
   struct Frame {
     int width = 0, height = 0;
     double left = 0, top = 0, right = 0, bottom = 0;  // the plot area
@@ -94,11 +94,13 @@ class ErrorTimePlot {
 
   Frame frame(int width, int height) const;
 
-  // Hand-written SVG 1.1: one <polyline> per curve, one <rect> marker per point run.
+  // The plot as SVG 1.1 written by Cairo's SVG surface, one user unit per pixel: lines and
+  // markers as <path> elements, text as glyph outlines (DejaVu Sans from fonts-dejavu-core, or
+  // the sans-serif font fontconfig substitutes). The title, the axis titles and the legend rows
+  // are also the SVG's <title> and <desc>. Throws lobe::WorkError when Cairo fails.
   std::string svg(int width, int height) const;
-  // The same plot rasterised with OpenImageIO. Text needs a TrueType font (DejaVu Sans from
-  // fonts-dejavu-core); without one the PNG is written without text and a warning is logged.
-  // Throws lobe::WorkError when the file cannot be written.
+  // The same drawing on a Cairo image surface, written as an 8-bit RGB PNG. Throws
+  // lobe::WorkError when the file cannot be written.
   void writePng(const std::string& path, int width, int height) const;
   // svg() or writePng() by the extension of `path` (.svg or .png); lobe::InputError otherwise.
   void write(const std::string& path, int width, int height) const;
