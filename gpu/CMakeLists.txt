@@ -14,6 +14,7 @@ add_custom_command(
   COMMAND ${CMAKE_COMMAND} -DSHADER_DIR=${LOBE_SHADER_DIR} -DOUTPUT=${LOBE_EMBEDDED_SHADERS}
           -P ${CMAKE_SOURCE_DIR}/cmake/EmbedShaders.cmake
   DEPENDS ${LOBE_SHADER_FILES} ${CMAKE_SOURCE_DIR}/cmake/EmbedShaders.cmake
+          ${CMAKE_SOURCE_DIR}/cmake/EmbedFiles.cmake
   COMMENT "Embedding shaders/")
 
 file(GLOB_RECURSE LOBE_GPU_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
