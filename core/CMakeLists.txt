@@ -4,8 +4,22 @@ find_package(PkgConfig REQUIRED)
 # Cairo draws `lobe report`'s plots onto SVG and PNG (metrics/ErrorTimePlotDrawing.cpp).
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
+# The templates of an export's READMEs (resources/export/*.md.in), embedded at build time.
+set(LOBE_EXPORT_TEMPLATE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/resources/export)
+file(GLOB_RECURSE LOBE_EXPORT_TEMPLATES CONFIGURE_DEPENDS ${LOBE_EXPORT_TEMPLATE_DIR}/*.md.in)
+set(LOBE_EMBEDDED_TEMPLATES ${CMAKE_CURRENT_BINARY_DIR}/EmbeddedExportTemplates.cpp)
+add_custom_command(
+  OUTPUT ${LOBE_EMBEDDED_TEMPLATES}
+  COMMAND ${CMAKE_COMMAND} -DTEMPLATE_DIR=${LOBE_EXPORT_TEMPLATE_DIR}
+          -DHEADER=${CMAKE_CURRENT_SOURCE_DIR}/src/export/ExportTemplates.h
+          -DOUTPUT=${LOBE_EMBEDDED_TEMPLATES}
+          -P ${CMAKE_SOURCE_DIR}/cmake/EmbedExportTemplates.cmake
+  DEPENDS ${LOBE_EXPORT_TEMPLATES} ${CMAKE_SOURCE_DIR}/cmake/EmbedExportTemplates.cmake
+          ${CMAKE_SOURCE_DIR}/cmake/EmbedFiles.cmake
+  COMMENT "Embedding core/resources/export/")
+
 file(GLOB_RECURSE LOBE_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(lobe_core STATIC ${LOBE_CORE_SOURCES})
+add_library(lobe_core STATIC ${LOBE_CORE_SOURCES} ${LOBE_EMBEDDED_TEMPLATES})
 add_library(lobe::core ALIAS lobe_core)
 target_include_directories(lobe_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(lobe_core PUBLIC LOBE_VERSION="${PROJECT_VERSION}")

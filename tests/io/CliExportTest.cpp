@@ -257,11 +257,15 @@ TEST_F(CliExport, EnginePresetsWriteTheirLayoutReadmeAndShader) {
     ASSERT_EQ(r.code, 0) << preset << ": " << r.err;
     EXPECT_TRUE(fs::exists(out + "/README.md")) << preset;
     EXPECT_TRUE(fs::exists(out + "/" + shader)) << preset;
-    EXPECT_NE(slurp(out + "/README.md")
-                  .find(preset == "unreal"  ? "Unreal"
-                        : preset == "unity" ? "Unity"
-                                            : "Godot"),
+    const std::string readme = slurp(out + "/README.md");
+    EXPECT_NE(readme.find(preset == "unreal"  ? "Unreal"
+                          : preset == "unity" ? "Unity"
+                                              : "Godot"),
               std::string::npos);
+    // Filled from the templates: the preset and the layout named, no placeholder left.
+    EXPECT_EQ(readme.rfind("# Lobe Studio export (" + preset + ")\n", 0), 0u) << preset;
+    EXPECT_NE(readme.find(" lobes, Np = 3 variates."), std::string::npos) << preset;
+    EXPECT_FALSE(std::regex_search(readme, std::regex("@[A-Z0-9_]+@"))) << preset;
     // Atlases: layers stacked, RGBA, one per category and mip.
     auto in = OIIO::ImageInput::open(out + "/" + preset + "/coefficients_mip0.exr");
     ASSERT_TRUE(in) << preset;
