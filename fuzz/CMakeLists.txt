@@ -35,6 +35,7 @@ set(LOBE_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined
 # The parsers under test, instrumented for coverage but without libFuzzer's main.
 add_library(lobe_fuzz_parsers STATIC
   ${LOBE_ROOT}/core/src/io/Ubo2014Reader.cpp
+  ${LOBE_ROOT}/core/src/io/Ubo2014Format.cpp
   ${LOBE_ROOT}/core/src/io/ImageName.cpp
   ${LOBE_ROOT}/core/src/util/MappedFile.cpp
   ${LOBE_ROOT}/core/src/btf/Sampling.cpp

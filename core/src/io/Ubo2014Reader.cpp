@@ -46,7 +46,6 @@
 //   - Only 3-channel (RGB) files are read; non-finite factors or decoded
 //     values are an InputError (U when opening, SxV and values on decode).
 
-#include <Imath/half.h>
 #include <sys/stat.h>
 
 #include <Eigen/Core>
@@ -58,287 +57,27 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <numbers>
 #include <span>
 #include <string_view>
 #include <vector>
 
+#include "Ubo2014ColourModels.h"
+#include "Ubo2014Format.h"
 #include "lobe/io/BtfSource.h"
 #include "lobe/util/ByteCursor.h"
 #include "lobe/util/Error.h"
 #include "lobe/util/Hash.h"
 #include "lobe/util/MappedFile.h"
 
-namespace lobe::io {
+namespace lobe::io::ubo2014 {
 namespace {
 
-using MatrixRf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
-// btflib's drr_eps: the offset added before taking logarithms.
-constexpr float kEps = 1e-5f;
-// Tolerance when comparing the light lists of two views: far below the
-// dome's 7.5-degree spacing, far above float rounding of the stored radians.
-constexpr double kLightTolerance = 1e-5;
 // A block of products, kTexelBlock texels x kPairBlock pairs x 3 channels
 // of floats, is 768 KiB: it stays in L2 while the colour model is undone.
 constexpr std::uint64_t kTexelBlock = 256;
 constexpr Eigen::Index kPairBlock = 256;
 // readPair decodes this many texels per product (one U row against SxV rows).
 constexpr std::uint64_t kPairTexelBlock = 4096;
-
-enum class Layout { Dfmf, Fmf12, Fmf06, Bdi, Pvf };
-
-struct SignatureInfo {
-  std::string_view text;
-  Layout layout;
-  bool rotations;  // a rotation block follows the texture size
-  const char* format;
-};
-
-// Longest first, so that "!FMF06FCR" wins over its prefix "!FMF06FC".
-constexpr SignatureInfo kSignatures[] = {
-    {"!DFMF08FCR", Layout::Dfmf, true, "ubo2014-dfmf"},
-    {"!FMF12FCER", Layout::Fmf12, true, "ubo2014-fmf12"},
-    {"!BDIF06R2!", Layout::Bdi, false, "ubo2014-bdi"},
-    {"!FMF06FCR", Layout::Fmf06, true, "ubo2014-fmf06"},
-    {"!PVF06FCR", Layout::Pvf, true, "ubo2014-pvf"},
-    {"!FMF06FC", Layout::Fmf06, false, "ubo2014-fmf06"},
-    {"!PVF06FC", Layout::Pvf, false, "ubo2014-pvf"},
-};
-
-const SignatureInfo* matchSignature(std::span<const std::uint8_t> bytes) {
-  for (const SignatureInfo& s : kSignatures)
-    if (bytes.size() >= s.text.size() &&
-        std::memcmp(bytes.data(), s.text.data(), s.text.size()) == 0)
-      return &s;
-  return nullptr;
-}
-
-std::string str(std::uint64_t v) {
-  return std::to_string(v);
-}
-
-// count x k scalars of `scalarSize` bytes, or UINT64_MAX where that overflows
-// (which then fails every "enough bytes left" check).
-std::uint64_t scalarBytes(std::uint64_t count, std::uint64_t k, std::uint64_t scalarSize) {
-  constexpr std::uint64_t kMax = std::numeric_limits<std::uint64_t>::max();
-  if (count == 0 || k == 0) return 0;
-  if (count > kMax / k) return kMax;
-  const std::uint64_t n = count * k;
-  return n > kMax / scalarSize ? kMax : n * scalarSize;
-}
-
-float halfToFloat(std::uint16_t bits) {
-  Imath::half h;
-  h.setBits(bits);
-  return float(h);
-}
-
-// ---- Common header (docs/FORMATS.md 2-5) ----
-
-struct Meta {
-  std::uint32_t version = 0;
-  bool cosineFlag = false;
-  std::uint32_t channels = 3;
-};
-
-Meta readMeta(ByteCursor& c) {
-  const std::uint64_t start = c.position();
-  const std::uint32_t size = c.u32("meta block size");
-  Meta m;
-  m.version = c.u32("meta version");
-  c.take(3 * 80, "meta strings (setup, sensor, light source)");
-  c.f32("pixels per mm");
-  c.take(3 * 4, "RGB scale");  // not applied; see the top of the file
-  if (m.version > 1) m.cosineFlag = c.u32("cosine flag") != 0;
-  if (m.version > 2) {
-    const std::uint32_t xmlLength = c.u32("XML length");
-    c.take(xmlLength, "XML text");
-  }
-  if (m.version > 3) {
-    const std::uint64_t at = c.position();
-    m.channels = c.u32("channel count");
-    if (m.channels == 0) c.fail("channel count is 0", at);
-    c.need(std::uint64_t(m.channels) * 4, "channel names");  // before looping over a huge count
-    for (std::uint32_t i = 0; i < m.channels; ++i) {
-      const std::uint32_t length = c.u32("channel name length");
-      c.take(length, "channel name");
-    }
-  }
-  if (c.position() != start + size)
-    c.fail("meta block size " + str(size) + " disagrees with its version-" + str(m.version) +
-               " fields, which end at byte " + str(c.position()),
-           start);
-  if (m.channels != 3)
-    c.fail(
-        "only 3-channel (RGB) files are supported; this one has " + str(m.channels) + " channels",
-        start);
-  return m;
-}
-
-// Radians in the file, degrees in Direction. theta is a polar angle; phi may
-// carry a turn or two, but past 4 pi it is a corrupt file, not a direction.
-Direction readDirection(ByteCursor& c, const std::string& what) {
-  const std::uint64_t at = c.position();
-  const float theta = c.f32(what);
-  const float phi = c.f32(what);
-  if (!std::isfinite(theta) || !std::isfinite(phi) || theta < -1e-4f ||
-      theta > std::numbers::pi_v<float> + 1e-4f || std::abs(phi) > 4 * std::numbers::pi_v<float>)
-    c.fail(what + " (theta " + std::to_string(theta) + ", phi " + std::to_string(phi) +
-               " rad) are not a direction",
-           at);
-  constexpr double toDegrees = 180.0 / std::numbers::pi;
-  return Direction::fromDegrees(theta * toDegrees, phi * toDegrees);
-}
-
-Sampling readSampling(ByteCursor& c) {
-  const std::uint64_t countAt = c.position();
-  const std::uint32_t nV = c.u32("view count");
-  if (nV == 0) c.fail("view count is 0", countAt);
-  c.need(std::uint64_t(nV) * 12, "view directions");  // each view takes at least 12 bytes
-  std::vector<Direction> views;
-  views.reserve(nV);
-  std::vector<Direction> lights;
-  for (std::uint32_t v = 0; v < nV; ++v) {
-    const std::string view = "view " + str(v);
-    views.push_back(readDirection(c, view + " angles"));
-    const std::uint64_t at = c.position();
-    const std::uint32_t nL = c.u32(view + " light count");
-    if (v == 0) {
-      if (nL == 0) c.fail("view 0 has no lights", at);
-      c.need(std::uint64_t(nL) * 8, view + " light directions");
-      lights.reserve(nL);
-      for (std::uint32_t l = 0; l < nL; ++l)
-        lights.push_back(readDirection(c, view + " light " + str(l) + " angles"));
-      continue;
-    }
-    if (nL != lights.size())
-      c.fail(view + " has " + str(nL) + " lights but view 0 has " + str(lights.size()) +
-                 " (every view must share one light list)",
-             at);
-    c.need(std::uint64_t(nL) * 8, view + " light directions");
-    constexpr double toRadians = std::numbers::pi / 180.0;
-    for (std::uint32_t l = 0; l < nL; ++l) {
-      const std::uint64_t lightAt = c.position();
-      const float theta = c.f32(view + " light angles");
-      const float phi = c.f32(view + " light angles");
-      if (!(std::abs(theta - lights[l].thetaDeg * toRadians) <= kLightTolerance) ||
-          !(std::abs(phi - lights[l].phiDeg * toRadians) <= kLightTolerance))
-        c.fail(view + " light " + str(l) + " (" + std::to_string(theta) + ", " +
-                   std::to_string(phi) +
-                   " rad) differs from view 0's (every view must share one light list)",
-               lightAt);
-    }
-  }
-  if (std::uint64_t(nV) * lights.size() > std::uint64_t(INT_MAX))
-    c.fail("sampling of " + str(lights.size()) + " x " + str(nV) + " pairs is too large", countAt);
-  return Sampling(std::move(lights), std::move(views));
-}
-
-std::uint32_t readExtent(ByteCursor& c, const char* what) {
-  const std::uint64_t at = c.position();
-  const std::uint32_t v = c.u32(what);
-  if (v == 0 || v > std::uint32_t(INT_MAX))
-    c.fail(std::string(what) + " " + str(v) + " is invalid", at);
-  return v;
-}
-
-void skipRotations(ByteCursor& c) {
-  const std::uint32_t count = c.u32("rotation count");
-  c.take(std::uint64_t(count) * 36, "rotation matrices");
-}
-
-// ---- Colour models (docs/FORMATS.md 7) ----
-
-struct ColourModel {
-  std::int32_t model = 0;
-  std::array<float, 3> mean{};
-  std::array<float, 9> matrix{};  // row major
-};
-
-bool supportedColourModel(std::int32_t m) {
-  return (m >= 0 && m <= 4) || (m >= 9 && m <= 12);
-}
-
-inline void yuvToRgb(float* v) {
-  const float y = v[0], u = v[1], w = v[2];
-  v[0] = y + 1.13983f * w;
-  v[1] = y - 0.39465f * u - 0.5806f * w;
-  v[2] = y + 2.03211f * u;
-}
-
-// CIE L*a*b* -> XYZ (D65 white) -> linear sRGB (IEC 61966-2-1).
-inline void labToLinearRgb(float* v) {
-  constexpr double delta = 6.0 / 29.0;
-  auto finv = [](double t) { return t > delta ? t * t * t : 3 * delta * delta * (t - 4.0 / 29.0); };
-  const double fy = (v[0] + 16.0) / 116.0;
-  const double x = 0.95047 * finv(fy + v[1] / 500.0);
-  const double y = 1.00000 * finv(fy);
-  const double z = 1.08883 * finv(fy - v[2] / 200.0);
-  v[0] = float(3.2404542 * x - 1.5371385 * y - 0.4985314 * z);
-  v[1] = float(-0.9692660 * x + 1.8760108 * y + 0.0415560 * z);
-  v[2] = float(0.0556434 * x - 0.2040259 * y + 1.0572252 * z);
-}
-
-// Calls body(undo) with undo(float* rgb) the inverse of the colour model on
-// one triple, in place: the model is chosen once per call, outside the
-// per-sample loops, and each body is compiled per model.
-template <class Body>
-void withUndo(const ColourModel& cm, Body&& body) {
-  switch (cm.model) {
-    case 1:
-      body([](float* v) { yuvToRgb(v); });
-      break;
-    case 2:
-      body([](float* v) { labToLinearRgb(v); });
-      break;
-    case 3:
-      body([M = cm.matrix, mean = cm.mean](float* v) {
-        const float a = v[0], b = v[1], c = v[2];
-        for (int j = 0; j < 3; ++j) v[j] = a * M[j] + b * M[3 + j] + c * M[6 + j] + mean[j];
-      });
-      break;
-    case 4:
-      body([](float* v) {
-        const float y = v[0], co = v[1], cg = v[2];
-        v[0] = y + co - cg;
-        v[1] = y + cg;
-        v[2] = y - co - cg;
-      });
-      break;
-    case 9:
-      body([](float* v) {
-        v[0] = std::exp(v[0]) - kEps;
-        yuvToRgb(v);
-      });
-      break;
-    case 10:
-      // btflib: sign(c) exp(|c| + log eps), so |U|, |V| >= eps.
-      body([](float* v) {
-        v[0] = std::exp(v[0]) - kEps;
-        v[1] = std::copysign(kEps * std::exp(std::abs(v[1])), v[1]);
-        v[2] = std::copysign(kEps * std::exp(std::abs(v[2])), v[2]);
-        yuvToRgb(v);
-      });
-      break;
-    case 11:
-      body([](float* v) {
-        v[0] = std::exp(v[0]) - kEps;
-        v[1] *= v[0] + kEps;
-        v[2] *= v[0] + kEps;
-        yuvToRgb(v);
-      });
-      break;
-    case 12:
-      body([](float* v) {
-        for (int j = 0; j < 3; ++j) v[j] = std::exp(v[j]) - kEps;
-      });
-      break;
-    default:  // 0 RGB; other models are refused when the file is opened
-      body([](float*) {});
-      break;
-  }
-}
 
 // ---- Sources ----
 
@@ -403,86 +142,6 @@ class Ubo2014Source : public BtfSource {
   std::uint64_t signature_ = 0;
   std::vector<float> cosineScale_;  // per pair: 1, or cos theta_l to add the cosine
 };
-
-// One factorised matrix M ~= U SxV^T (docs/FORMATS.md 6, 8).
-struct Factor {
-  int scalarSize = 4;
-  Eigen::Index k = 0;
-  std::uint64_t rows = 0, cols = 0;
-  std::uint64_t sxvAt = 0;  // byte offset of SxV in the file
-  const std::uint8_t* sxv = nullptr;
-  MatrixRf U;  // rows x k, converted once: it is small and read by every call
-};
-
-// Reads S, U and SxV after their sizes are known. Both matrix sizes are
-// checked against the remaining bytes before either is touched.
-void readFactorBody(ByteCursor& c, const std::string& label, Factor& f) {
-  const std::uint64_t s = std::uint64_t(f.scalarSize);
-  c.take(scalarBytes(std::uint64_t(f.k), 1, s), label + " S");
-  const std::uint64_t uBytes = scalarBytes(f.rows, std::uint64_t(f.k), s);
-  const std::uint64_t sxvBytes = scalarBytes(f.cols, std::uint64_t(f.k), s);
-  c.need(uBytes, label + " U");
-  c.need(sxvBytes, label + " SxV");
-  c.need(uBytes + sxvBytes, label + " U and SxV");
-  const std::uint64_t uAt = c.position();
-  const std::uint8_t* u = c.take(uBytes, label + " U");
-  f.sxvAt = c.position();
-  f.sxv = c.take(sxvBytes, label + " SxV");
-
-  f.U.resize(Eigen::Index(f.rows), f.k);
-  float* dst = f.U.data();
-  const std::size_t n = std::size_t(f.rows) * std::size_t(f.k);
-  bool finite = true;
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint8_t* p = u + i * s;
-    float v;
-    if (s == 2) {
-      v = halfToFloat(ByteCursor::load16(p));
-    } else if (s == 4) {
-      std::memcpy(&v, p, 4);
-    } else {
-      double d;
-      std::memcpy(&d, p, 8);
-      v = float(d);
-    }
-    finite &= std::isfinite(v);
-    dst[i] = v;
-  }
-  if (!finite) {
-    const std::size_t bad =
-        std::size_t(std::find_if(dst, dst + n, [](float v) { return !std::isfinite(v); }) - dst);
-    c.fail(label + " U holds a non-finite value (row " + str(bad / std::size_t(f.k)) + ")",
-           uAt + bad * s);
-  }
-}
-
-void readFactorSizes(ByteCursor& c, const std::string& label, Factor& f, std::uint64_t rows,
-                     const std::string& rowsMeaning, std::uint64_t cols) {
-  const std::uint64_t at = c.position();
-  const std::uint32_t k = c.u32(label + " component count");
-  if (k == 0) c.fail(label + " has 0 components", at);
-  f.k = Eigen::Index(k);
-  const std::uint64_t rowsAt = c.position();
-  f.rows = c.u32(label + " row count");
-  if (f.rows != rows)
-    c.fail(label + " has " + str(f.rows) + " rows; expected " + rowsMeaning + " = " + str(rows),
-           rowsAt);
-  const std::uint64_t colsAt = c.position();
-  f.cols = c.u32(label + " column count");
-  if (f.cols != cols)
-    c.fail(label + " has " + str(f.cols) + " columns; expected W H = " + str(cols), colsAt);
-}
-
-int readScalarSize(ByteCursor& c, const std::string& label) {
-  const std::uint64_t at = c.position();
-  const int s = c.u8(label + " scalar size");
-  if (s != 2 && s != 4 && s != 8)
-    c.fail(label + " scalar size " + std::to_string(s) + " is not 2, 4 or 8", at);
-  return s;
-}
-
-// DFMF (three factors, one per decorrelated channel) and FMF (one factor
-// whose rows interleave the channels).
 class FactorisedSource final : public Ubo2014Source {
  public:
   FactorisedSource(const SignatureInfo& sig, std::span<const std::uint8_t> bytes, std::string name,
@@ -857,6 +516,9 @@ void addOptions(Fnv1a& h, const ReadOptions& options) {
 }
 
 }  // namespace
+}  // namespace lobe::io::ubo2014
+
+namespace lobe::io {
 
 std::unique_ptr<BtfSource> openUbo2014(const std::string& path, const ReadOptions& options) {
   MappedFile file(path);
@@ -869,9 +531,9 @@ std::unique_ptr<BtfSource> openUbo2014(const std::string& path, const ReadOption
   h.add(ec ? std::string_view(path) : std::string_view(absolute));
   h.add(std::uint64_t(file.size()));
   h.add(std::uint64_t(st.st_mtim.tv_sec) * 1000000000ull + std::uint64_t(st.st_mtim.tv_nsec));
-  addOptions(h, options);
+  ubo2014::addOptions(h, options);
   const std::span<const std::uint8_t> bytes = file.bytes();
-  return parse(bytes, path, options, std::move(file), h.value());
+  return ubo2014::parse(bytes, path, options, std::move(file), h.value());
 }
 
 std::unique_ptr<BtfSource> openUbo2014Bytes(const std::uint8_t* data, std::size_t size,
@@ -880,15 +542,15 @@ std::unique_ptr<BtfSource> openUbo2014Bytes(const std::uint8_t* data, std::size_
   h.add(std::string_view("ubo2014-bytes"));
   h.add(std::string_view(name));
   h.add(std::uint64_t(size));
-  addOptions(h, options);
-  return parse({data, size}, name, options, MappedFile(), h.value());
+  ubo2014::addOptions(h, options);
+  return ubo2014::parse({data, size}, name, options, MappedFile(), h.value());
 }
 
 bool looksLikeUbo2014(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::array<std::uint8_t, 10> head{};
   in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
-  return matchSignature({head.data(), std::size_t(in.gcount())}) != nullptr;
+  return ubo2014::matchSignature({head.data(), std::size_t(in.gcount())}) != nullptr;
 }
 
 }  // namespace lobe::io
