@@ -1,20 +1,16 @@
 #include "lobe/baseline/TensorBaseline.h"
 
-#include <tbb/parallel_for.h>
-
 #include <Imath/half.h>
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdint>
-#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "TuckerDecomposition.h"
 #include "lobe/metrics/Metrics.h"
 #include "lobe/util/Error.h"
 
@@ -25,252 +21,10 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 using FloatRows = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-// Texels per GEMM block. Every pass streams the BTF in blocks, so no T x K double copy is ever
-// held (UBO2003 at 256^2: 65536 x 19683 doubles would be 10 GB); a block of 32 texels is 5 MB.
-constexpr int kBlock = 32;
-// Partial sums are kept per chunk of texels, not per block: a fixed chunk count (from T alone)
-// keeps the sums bit-identical on any thread count, and bounds the accumulators in memory.
-constexpr int kMaxChunks = 16;
 // Candidates whose pre-rounding errors differ by less than this fraction of ||X||^2 are a tie,
 // broken by fewer bytes: 2^-22 is the squared unit roundoff of half (2^-11), the relative error
 // that storing each number as half adds anyway, so a smaller gain is not worth bytes.
 constexpr double kTieRelative = 0x1p-22;
-
-// The tensor's dimensions: X(view v, light l, colour c, texel t) = btf.at(t, v L + l, c).
-struct Shape {
-  int T = 0, V = 0, L = 0;
-  int K3() const { return V * L * lobe::Btf::kChannels; }
-};
-
-Shape shapeOf(const lobe::Btf& btf) {
-  return {btf.texelCount(), btf.sampling().viewCount(), btf.sampling().lightCount()};
-}
-
-// Sums body(t0, t1, acc) over blocks of texels, in parallel over fixed chunks, then adds the
-// chunk sums in chunk order.
-template <typename Acc, typename Body>
-Acc sumOverTexels(int T, const Acc& zero, const Body& body) {
-  const int chunks = std::clamp(T / (4 * kBlock), 1, kMaxChunks);
-  std::vector<Acc> partial(std::size_t(chunks), zero);
-  tbb::parallel_for(0, chunks, [&](int i) {
-    const int t0 = int(std::int64_t(T) * i / chunks);
-    const int t1 = int(std::int64_t(T) * (i + 1) / chunks);
-    for (int b0 = t0; b0 < t1; b0 += kBlock)
-      body(b0, std::min(t1, b0 + kBlock), partial[std::size_t(i)]);
-  });
-  Acc total = std::move(partial[0]);
-  for (std::size_t i = 1; i < partial.size(); ++i) total += partial[i];
-  return total;
-}
-
-// Runs body(t0, t1) on every block of texels, in parallel (for per-texel outputs).
-template <typename Body>
-void forEachBlock(int T, const Body& body) {
-  tbb::parallel_for(0, (T + kBlock - 1) / kBlock, [&](int block) {
-    const int t0 = block * kBlock;
-    body(t0, std::min(T, t0 + kBlock));
-  });
-}
-
-// Texel t as three channel slices D_c(l, v) = X(v, l, c, t), light-mode rows, view-mode columns.
-using ChannelSlices = std::array<MatrixXd, lobe::Btf::kChannels>;
-
-void loadTexel(const lobe::Btf& btf, const Shape& s, int t, ChannelSlices& D) {
-  const float* x = btf.abrdf(t);
-  for (int c = 0; c < lobe::Btf::kChannels; ++c) {
-    D[std::size_t(c)].resize(s.L, s.V);
-    for (int v = 0; v < s.V; ++v)
-      for (int l = 0; l < s.L; ++l)
-        D[std::size_t(c)](l, v) = x[(v * s.L + l) * lobe::Btf::kChannels + c];
-  }
-}
-
-// Eigenpairs of a symmetric matrix (its lower triangle is read), largest first.
-struct Spectrum {
-  MatrixXd vectors;
-  VectorXd values;
-};
-
-Spectrum descendingSpectrum(const MatrixXd& gram) {
-  const Eigen::SelfAdjointEigenSolver<MatrixXd> eigen(gram);
-  return {eigen.eigenvectors().rowwise().reverse(), eigen.eigenvalues().reverse()};
-}
-
-VectorXd descendingEigenvalues(const MatrixXd& gram) {
-  const Eigen::SelfAdjointEigenSolver<MatrixXd> eigen(gram, Eigen::EigenvaluesOnly);
-  return eigen.eigenvalues().reverse();
-}
-
-// An eigenvalue below the solver's absolute accuracy (~n eps lambda_max) is numerically zero:
-// its direction is noise, and dividing by its sigma would blow it up.
-double zeroEigenvalueTolerance(const VectorXd& descending) {
-  if (descending.size() == 0) return 0.0;
-  return std::max(
-      0.0, double(descending.size()) * std::numeric_limits<double>::epsilon() * descending(0));
-}
-
-// The Gram matrices of the mode-n unfoldings X_(n) X_(n)^T for the view, light and colour modes
-// (HOSVD, De Lathauwer et al. 2000); the texel mode's T x T Gram is never formed.
-struct ModeGrams {
-  MatrixXd view, light, colour;  // V x V and L x L (lower triangles), 3 x 3
-  ModeGrams& operator+=(const ModeGrams& o) {
-    view += o.view;
-    light += o.light;
-    colour += o.colour;
-    return *this;
-  }
-};
-
-ModeGrams modeGrams(const lobe::Btf& btf, const Shape& s) {
-  constexpr int C = lobe::Btf::kChannels;
-  const ModeGrams zero{MatrixXd::Zero(s.V, s.V), MatrixXd::Zero(s.L, s.L), MatrixXd::Zero(C, C)};
-  return sumOverTexels(s.T, zero, [&](int t0, int t1, ModeGrams& g) {
-    // Side by side, the slices of a block are the unfoldings' columns: one rank update each.
-    const int n = t1 - t0;
-    MatrixXd lightColumns(s.L, C * s.V * n), viewColumns(s.V, C * s.L * n);
-    ChannelSlices D;
-    for (int t = t0; t < t1; ++t) {
-      loadTexel(btf, s, t, D);
-      for (int c = 0; c < C; ++c) {
-        const int slot = C * (t - t0) + c;
-        lightColumns.middleCols(slot * s.V, s.V) = D[std::size_t(c)];
-        viewColumns.middleCols(slot * s.L, s.L) = D[std::size_t(c)].transpose();
-      }
-      const MatrixXd rho =
-          Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, C, Eigen::RowMajor>>(btf.abrdf(t),
-                                                                                     s.V * s.L, C)
-              .cast<double>();
-      g.colour.noalias() += rho.transpose() * rho;
-    }
-    g.light.selfadjointView<Eigen::Lower>().rankUpdate(lightColumns);
-    g.view.selfadjointView<Eigen::Lower>().rankUpdate(viewColumns);
-  });
-}
-
-// The HOSVD's first step: the mode spectra of the view, light and colour unfoldings.
-struct ModeSpectra {
-  Spectrum view, light, colour;
-  double energy = 0;  // ||X||^2, the SE ratio's denominator
-};
-
-ModeSpectra modeSpectra(const lobe::Btf& btf, const Shape& s) {
-  const ModeGrams g = modeGrams(btf, s);
-  return {descendingSpectrum(g.view), descendingSpectrum(g.light), descendingSpectrum(g.colour),
-          g.colour.trace()};
-}
-
-// Orthonormal (until rounded) factors of the view, light and colour modes: V x Rv, L x Rl, 3 x Rc.
-struct ModeFactors {
-  MatrixXd view, light, colour;
-  int coreSlice() const { return int(view.cols() * light.cols() * colour.cols()); }
-};
-
-// Column t - t0 is texel t's coordinates X_t x_v F_v^T x_l F_l^T x_c F_c^T, entry
-// p = (i Rl + j) Rc + cc for view, light and colour indices i, j, cc (the core slice's order).
-MatrixXd projectBlock(const lobe::Btf& btf, const Shape& s, const ModeFactors& F, int t0, int t1) {
-  const int a = int(F.view.cols()), b = int(F.light.cols()), d = int(F.colour.cols());
-  MatrixXd Y(a * b * d, t1 - t0);
-  ChannelSlices D;
-  std::array<MatrixXd, lobe::Btf::kChannels> A;
-  for (int t = t0; t < t1; ++t) {
-    loadTexel(btf, s, t, D);
-    for (std::size_t c = 0; c < A.size(); ++c)
-      A[c].noalias() = F.light.transpose() * D[c] * F.view;  // b x a
-    double* y = Y.col(t - t0).data();
-    for (int i = 0; i < a; ++i)
-      for (int j = 0; j < b; ++j)
-        for (int cc = 0; cc < d; ++cc)
-          y[(i * b + j) * d + cc] = F.colour(0, cc) * A[0](j, i) + F.colour(1, cc) * A[1](j, i) +
-                                    F.colour(2, cc) * A[2](j, i);
-  }
-  return Y;
-}
-
-// Y^T Y for the projected tensor Y (T x P): P x P, lower triangle.
-MatrixXd projectedGram(const lobe::Btf& btf, const Shape& s, const ModeFactors& F) {
-  const int P = F.coreSlice();
-  return sumOverTexels(s.T, MatrixXd(MatrixXd::Zero(P, P)), [&](int t0, int t1, MatrixXd& G) {
-    G.selfadjointView<Eigen::Lower>().rankUpdate(projectBlock(btf, s, F, t0, t1));
-  });
-}
-
-// The texel mode, last in the sequentially truncated HOSVD: with the other factors fixed, the
-// best texel factor and core are the truncated SVD of the projection Y = U S W^T (T x P):
-// U_t = Y W_r S_r^-1 and G_(t) = S_r W_r^T. When T >= P, W and S come from the P x P Gram
-// Y^T Y, so the cost is one pass for the Gram and one for U_t, never a T x T matrix.
-struct TexelStep {
-  MatrixXd texel;  // T x Rt, orthonormal columns (zero where sigma is numerically zero)
-  MatrixXd core;   // Rt x P, the texel-mode unfolding G_(t)
-};
-
-TexelStep texelStep(const lobe::Btf& btf, const Shape& s, const ModeFactors& F, int Rt) {
-  const int P = F.coreSlice();
-  if (s.T < P) {
-    // Fewer texels than core slice entries: the T x T Gram Y Y^T is the smaller eigenproblem
-    // (its eigenvectors are U directly), and Y itself is smaller than a P x P Gram.
-    MatrixXd Y(s.T, P);
-    forEachBlock(s.T, [&](int t0, int t1) {
-      Y.middleRows(t0, t1 - t0) = projectBlock(btf, s, F, t0, t1).transpose();
-    });
-    const Spectrum gram = descendingSpectrum(Y * Y.transpose());
-    const double tolerance = zeroEigenvalueTolerance(gram.values);
-    TexelStep step{MatrixXd::Zero(s.T, Rt), MatrixXd()};
-    for (int r = 0; r < Rt; ++r)
-      if (gram.values(r) > tolerance) step.texel.col(r) = gram.vectors.col(r);
-    step.core = step.texel.transpose() * Y;  // U_r^T Y = S_r W_r^T
-    return step;
-  }
-  const Spectrum gram = descendingSpectrum(projectedGram(btf, s, F));
-  const double tolerance = zeroEigenvalueTolerance(gram.values);
-  VectorXd invSigma = VectorXd::Zero(Rt);
-  TexelStep step{MatrixXd(s.T, Rt), MatrixXd::Zero(Rt, P)};
-  for (int r = 0; r < Rt; ++r) {
-    if (!(gram.values(r) > tolerance)) continue;
-    const double sigma = std::sqrt(gram.values(r));
-    invSigma(r) = 1.0 / sigma;
-    step.core.row(r) = sigma * gram.vectors.col(r).transpose();
-  }
-  const MatrixXd W = gram.vectors.leftCols(Rt) * invSigma.asDiagonal();  // P x Rt
-  forEachBlock(s.T, [&](int t0, int t1) {
-    step.texel.middleRows(t0, t1 - t0).noalias() = projectBlock(btf, s, F, t0, t1).transpose() * W;
-  });
-  return step;
-}
-
-enum class Mode { View, Light, Colour };
-
-// One HOOI update (De Lathauwer et al. 2000, Alg. 4.2): with every other factor fixed and
-// orthonormal, the best factor of `mode` is the leading left singular vectors of the partial
-// projection Z = X x_{m != n} U_m^T, i.e. the top eigenvectors of Z_(n) Z_(n)^T.
-MatrixXd hooiFactor(const lobe::Btf& btf, const Shape& s, const ModeFactors& F,
-                    const MatrixXd& texel, Mode mode) {
-  ModeFactors open = F;
-  MatrixXd& unprojected = mode == Mode::View    ? open.view
-                          : mode == Mode::Light ? open.light
-                                                : open.colour;
-  const int dim = int(unprojected.rows()), rank = int(unprojected.cols());
-  unprojected = MatrixXd::Identity(dim, dim);
-  const int P = open.coreSlice(), Rt = int(texel.cols());
-  const MatrixXd Z =
-      sumOverTexels(s.T, MatrixXd(MatrixXd::Zero(P, Rt)), [&](int t0, int t1, MatrixXd& acc) {
-        acc.noalias() += projectBlock(btf, s, open, t0, t1) * texel.middleRows(t0, t1 - t0);
-      });
-
-  // Z's rows are p = (i b + j) d + cc; the mode-n unfolding puts that mode's index on the rows.
-  const int b = int(open.light.cols()), d = int(open.colour.cols());
-  const int others = P / dim;
-  MatrixXd unfolding(dim, std::size_t(others) * Rt);
-  for (int p = 0; p < P; ++p) {
-    const int i = p / (b * d), j = (p / d) % b, cc = p % d;
-    const int row = mode == Mode::View ? i : mode == Mode::Light ? j : cc;
-    const int other = mode == Mode::View    ? j * d + cc
-                      : mode == Mode::Light ? i * d + cc
-                                            : i * b + j;
-    for (int r = 0; r < Rt; ++r) unfolding(row, other + others * r) = Z(p, r);
-  }
-  const MatrixXd gram = unfolding * unfolding.transpose();
-  return descendingSpectrum(gram).vectors.leftCols(rank);
-}
 
 double roundHalf(double x) {
   return double(float(Imath::half(float(x))));
@@ -312,30 +66,6 @@ void balanceMagnitudes(ModeFactors& F, MatrixXd& core, MatrixXd& texel) {
   F.colour *= a[2];
   texel *= a[3];
   core /= a[0] * a[1] * a[2] * a[3];
-}
-
-// B(:, r) = vec(G_r x_v U_v x_l U_l x_c U_c) in the BTF's order (v L + l) 3 + c: the basis
-// ABRDF of texel rank r, so that texel t is reconstructed as B U_t(t, :)^T.
-MatrixXd basisOf(const Shape& s, const ModeFactors& F, const MatrixXd& core) {
-  constexpr int C = lobe::Btf::kChannels;
-  const int Rv = int(F.view.cols()), Rl = int(F.light.cols()), Rc = int(F.colour.cols());
-  const int Rt = int(core.rows());
-  MatrixXd B(s.K3(), Rt);
-  tbb::parallel_for(0, Rt, [&](int r) {
-    std::array<MatrixXd, C> slice;  // slice[c](v, l)
-    for (MatrixXd& m : slice) m = MatrixXd::Zero(s.V, s.L);
-    MatrixXd G(Rv, Rl);
-    for (int cc = 0; cc < Rc; ++cc) {
-      for (int i = 0; i < Rv; ++i)
-        for (int j = 0; j < Rl; ++j) G(i, j) = core(r, (i * Rl + j) * Rc + cc);
-      const MatrixXd M = F.view * G * F.light.transpose();  // V x L
-      for (int c = 0; c < C; ++c) slice[std::size_t(c)] += F.colour(c, cc) * M;
-    }
-    for (int v = 0; v < s.V; ++v)
-      for (int l = 0; l < s.L; ++l)
-        for (int c = 0; c < C; ++c) B((v * s.L + l) * C + c, r) = slice[std::size_t(c)](v, l);
-  });
-  return B;
 }
 
 // Texel t's rows of X_(t), as doubles: n x K3.
