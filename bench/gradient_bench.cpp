@@ -3,8 +3,9 @@
 //
 //   build/bench/gradient_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //
-// FLOPs come from the explicit per-sample count in CpuGradientBackend.cpp
-// (flopsPerEvaluation), with exp counted as one operation.
+// FLOPs come from the explicit per-sample count beside each step of the kernel
+// (core/src/fit/CpuGradientKernel.h), added up by
+// CpuGradientBackend::flopsPerEvaluation, with exp counted as one operation.
 
 #include <benchmark/benchmark.h>
 
