@@ -95,34 +95,41 @@ std::string CpuGradientBackend::name() const {
 }
 
 void CpuGradientBackend::bind(const Btf& btf) {
-  auto d = std::make_unique<Data>();
-  d->K = btf.pairCount();
-  d->Kp = (d->K + kBlock - 1) / kBlock * kBlock;
+  // The data of the previous bind is overwritten in place: a hierarchy binds a
+  // band of up to 8192 texels (0.65 GB at 81 x 81 pairs) for every pass and
+  // upsampling, and a fresh allocation each time cost its zero fill and page
+  // faults (about a tenth of a 64^2 fit's profile) and briefly held two bands.
+  if (!data_) data_ = std::make_unique<Data>();
+  Data& d = *data_;
+  d.K = btf.pairCount();
+  d.Kp = (d.K + kBlock - 1) / kBlock * kBlock;
   const Sampling& S = btf.sampling();
-  const int K = d->K, Kp = d->Kp;
+  const int K = d.K, Kp = d.Kp;
   // Padding pairs: l = v = z (any unit vectors would do) with weight 0.
-  for (auto* v : {&d->lx, &d->ly, &d->vx, &d->vy, &d->w}) v->assign(Kp, 0.0f);
-  for (auto* v : {&d->lz, &d->vz}) v->assign(Kp, 1.0f);
+  for (auto* v : {&d.lx, &d.ly, &d.vx, &d.vy, &d.w}) v->assign(Kp, 0.0f);
+  for (auto* v : {&d.lz, &d.vz}) v->assign(Kp, 1.0f);
   for (int k = 0; k < K; ++k) {
     const auto& l = S.light(k).w;
     const auto& v = S.view(k).w;
-    d->lx[k] = float(l.x());
-    d->ly[k] = float(l.y());
-    d->lz[k] = float(l.z());
-    d->vx[k] = float(v.x());
-    d->vy[k] = float(v.y());
-    d->vz[k] = float(v.z());
-    d->w[k] = S.weight(k);
+    d.lx[k] = float(l.x());
+    d.ly[k] = float(l.y());
+    d.lz[k] = float(l.z());
+    d.vx[k] = float(v.x());
+    d.vy[k] = float(v.y());
+    d.vz[k] = float(v.z());
+    d.w[k] = S.weight(k);
   }
-  d->rho.assign(std::size_t(btf.texelCount()) * 3 * Kp, 0.0f);
+  // Every element is written below, the padding included, so the old contents
+  // need no clearing.
+  d.rho.resize(std::size_t(btf.texelCount()) * 3 * Kp);
   tbb::parallel_for(0, btf.texelCount(), [&](int t) {
     const float* src = btf.abrdf(t);
     for (int c = 0; c < 3; ++c) {
-      float* dst = d->rho.data() + (std::size_t(t) * 3 + c) * Kp;
+      float* dst = d.rho.data() + (std::size_t(t) * 3 + c) * Kp;
       for (int k = 0; k < K; ++k) dst[k] = src[3 * k + c];
+      std::fill(dst + K, dst + Kp, 0.0f);
     }
   });
-  data_ = std::move(d);
 }
 
 void CpuGradientBackend::evaluate(const ParameterLayout& L, std::span<const EvalItem> items,
