@@ -240,6 +240,19 @@ bool HierarchicalFitter::upsample(HierarchyState& s, const Control& c) {
   const std::vector<double>& parentParams = s.params[std::size_t(i - 1)];
   const int rows = bandRows(child, h_.bandTexels);
   double doneE = 0.0, doneNorm2 = 0.0;  // over the bands upsampled so far
+  const auto report = [&](int texelsDone, double seRatioPercent) {
+    if (!c.progress) return;
+    HierarchyEvent ev;
+    ev.stage = "level " + std::to_string(i + 1) + "/" + std::to_string(levelCount()) + ": upsample";
+    ev.level = i;
+    ev.levelCount = levelCount();
+    ev.texelsDone = texelsDone;
+    ev.texelsTotal = W * H;
+    ev.seconds = now();
+    ev.E = doneE;
+    ev.seRatioPercent = seRatioPercent;
+    c.progress(ev);
+  };
   for (int y0 = 0; y0 < H && !stopRequested(c); y0 += rows) {
     const int y1 = std::min(H, y0 + rows);
     const Btf band = child.load(0, y0, W, y1 - y0);
@@ -269,20 +282,8 @@ bool HierarchicalFitter::upsample(HierarchyState& s, const Control& c) {
     constexpr int kSlice = 2048;
     for (int t0 = 0; t0 < band.texelCount(); t0 += kSlice) {
       tbb::parallel_for(t0, std::min(band.texelCount(), t0 + kSlice), upsampleTexel);
-      if (c.progress) {
-        HierarchyEvent ev;
-        ev.stage =
-            "level " + std::to_string(i + 1) + "/" + std::to_string(levelCount()) + ": upsample";
-        ev.level = i;
-        ev.levelCount = levelCount();
-        ev.texelsDone = y0 * W + std::min(band.texelCount(), t0 + kSlice);
-        ev.texelsTotal = W * H;
-        ev.seconds = now();
-        ev.E = doneE;
-        ev.seRatioPercent =
-            doneNorm2 > 0 ? 100.0 * doneE / doneNorm2 : s.stats.back().seRatioPercent;
-        c.progress(ev);
-      }
+      report(y0 * W + std::min(band.texelCount(), t0 + kSlice),
+             doneNorm2 > 0 ? 100.0 * doneE / doneNorm2 : s.stats.back().seRatioPercent);
     }
     // The unconstrained weights of Eq. (13) can be large and of both signs
     // where parents are nearly collinear, and a blend of nonlinear parameters
@@ -315,19 +316,7 @@ bool HierarchicalFitter::upsample(HierarchyState& s, const Control& c) {
     std::copy(e.begin(), e.end(), errors.begin() + std::ptrdiff_t(y0) * W);
     doneE += std::accumulate(e.begin(), e.end(), 0.0);
     doneNorm2 += std::accumulate(fitter.norm2().begin(), fitter.norm2().end(), 0.0);
-    if (c.progress) {
-      HierarchyEvent ev;
-      ev.stage =
-          "level " + std::to_string(i + 1) + "/" + std::to_string(levelCount()) + ": upsample";
-      ev.level = i;
-      ev.levelCount = levelCount();
-      ev.texelsDone = y1 * W;
-      ev.texelsTotal = W * H;
-      ev.seconds = now();
-      ev.E = doneE;
-      ev.seRatioPercent = doneNorm2 > 0 ? 100.0 * doneE / doneNorm2 : 0.0;
-      c.progress(ev);
-    }
+    report(y1 * W, doneNorm2 > 0 ? 100.0 * doneE / doneNorm2 : 0.0);
   }
   if (stopRequested(c)) return false;
   startLevel(s, std::move(params), std::move(errors));
