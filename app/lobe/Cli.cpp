@@ -112,7 +112,8 @@ int cmdSample(int argc, char** argv) {
   if (layout != "native" && layout != "btf" && !defaultImage.count(layout))
     throw InputError("sample: --layout must be ubo2003, utia, atrium, btf or native, got '" +
                      layout + "'");
-  const Btf btf = synth::generate(spec);
+  Btf btf = synth::generate(spec);
+  synth::perturb(btf, std::uint64_t(a.integer("--perturb", 0, 0, 1L << 62)));
   if (layout == "native" || layout == "btf") {
     const std::string ext = layout == "native" ? ".lbtf" : ".btf";
     std::filesystem::path p(out);

@@ -50,12 +50,15 @@ std::vector<CommandSpec> makeSpecs() {
                    {"--layout", "LAYOUT", "ubo2003, utia, atrium, btf or native (native)",
                     "ubo2003 utia atrium btf native"},
                    {"--size", "N", "texels per side (32)"},
-                   {"--material", "NAME", "default, fabric, black, hdr or tiles (default)",
-                    "default fabric black hdr tiles"},
+                   {"--material", "NAME", "default, fabric, black, hdr, tiles or studs (default)",
+                    "default fabric black hdr tiles studs"},
                    {"--seed", "S", "the generator's seed (1)"},
                    {"--image", "EXT", "image format of a folder layout: jpg, png, exr or hdr",
                     "jpg png exr hdr"},
                    {"--components", "K", "DFMF components of the btf layout (32)"},
+                   {"--perturb", "P",
+                    "multiply each value by 1 + u 1.2e-7, u uniform in [-1, 1) from seed P (0: "
+                    "none)"},
                }});
   c.push_back({"info",
                "INPUT [--json]",

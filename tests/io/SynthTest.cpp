@@ -152,6 +152,70 @@ TEST(Synth, DefaultHasSpecularHighlights) {
   EXPECT_GT(best, 20.0f);
 }
 
+// Share of texels lit well from above (at least half the median) that fall
+// below 5 % of that under the 75-degree light of azimuth phi, and the largest
+// peak-to-median ratio of a texel's luminance over all pairs.
+double grazingShadowShare(const Btf& b, int phiDeg) {
+  const Sampling& s = b.sampling();
+  const std::vector<float> top = image(b, s.pairIndex(0, 0));
+  const float topMedian = median(top);
+  for (int l = 0; l < s.lightCount(); ++l) {
+    if (std::lround(s.lights()[l].thetaDeg) != 75 || std::lround(s.lights()[l].phiDeg) != phiDeg)
+      continue;
+    const std::vector<float> grazing = image(b, s.pairIndex(l, 0));
+    int shadowed = 0;
+    for (int t = 0; t < b.texelCount(); ++t)
+      if (top[t] > 0.5f * topMedian && grazing[t] < 0.05f * top[t]) ++shadowed;
+    return double(shadowed) / b.texelCount();
+  }
+  return -1.0;
+}
+
+float peakToMedian(const Btf& b) {
+  float best = 0.0f;
+  std::vector<float> rho(b.pairCount());
+  for (int t = 0; t < b.texelCount(); ++t) {
+    for (int k = 0; k < b.pairCount(); ++k) rho[k] = luminance(b, t, k);
+    best = std::max(best, *std::max_element(rho.begin(), rho.end()) / median(rho));
+  }
+  return best;
+}
+
+TEST(Synth, StudsCastLongerShadowsAndSharperHighlightsThanTheLeather) {
+  // The studs are the benchmark material for cast shadows and glossy
+  // highlights: both must be stronger than the leather's, by a margin.
+  const Btf& leather = defaultMaterial();
+  const Btf studs = generate({"studs", 32, 32, 1});
+  for (int phi : {0, 90, 180, 270}) {
+    const double l = grazingShadowShare(leather, phi), s = grazingShadowShare(studs, phi);
+    ASSERT_GE(l, 0.0) << phi;
+    EXPECT_GT(s, 1.3 * l) << "light phi " << phi << ": studs " << s << ", leather " << l;
+  }
+  const float l = peakToMedian(leather), s = peakToMedian(studs);
+  EXPECT_GT(s, 2.0f * l) << "studs " << s << ", leather " << l;
+}
+
+TEST(Synth, PerturbChangesValuesAtRoundingOnly) {
+  Btf a = generate({"default", 8, 8, 1}, smallSampling());
+  const Btf original = a;
+  lobe::synth::perturb(a, 3);
+  std::size_t changed = 0;
+  for (std::size_t i = 0; i < a.data().size(); ++i) {
+    const float x = original.data()[i], y = a.data()[i];
+    ASSERT_LE(std::abs(y - x), 2.5e-7f * std::abs(x)) << i;
+    changed += x != y;
+  }
+  EXPECT_GT(changed, a.data().size() / 4);
+  Btf b = original;
+  lobe::synth::perturb(b, 3);
+  EXPECT_TRUE(sameBytes(a, b));
+  lobe::synth::perturb(b, 0);
+  EXPECT_TRUE(sameBytes(a, b));
+  Btf c = original;
+  lobe::synth::perturb(c, 4);
+  EXPECT_FALSE(sameBytes(a, c));
+}
+
 TEST(Synth, ColourVariesOverTheSurface) {
   for (const char* name : {"default", "fabric"}) {
     const Btf b = name == std::string("default") ? defaultMaterial()

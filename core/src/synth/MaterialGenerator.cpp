@@ -331,6 +331,47 @@ Surface buildTiles(const MaterialSpec& spec) {
   return s;
 }
 
+// Lacquered studs: round domes about 6 texels apart on a jittered grid, each
+// about 2.2 texels in radius and nearly as tall, on a flat, rough slate base.
+// The domes are steep, so a light 45 degrees from the zenith throws a shadow
+// about as long as a dome is wide (sharp, long cast shadows), and the lacquer
+// (GGX roughness 0.06-0.1) gives tight, bright highlights that move over each
+// dome with the light. Two lacquer colours, chosen per dome, with tone jitter.
+Surface buildStuds(const MaterialSpec& spec) {
+  Surface s(spec.width, spec.height);
+  const Noise noise(spec.seed);
+  const int cx = cellsFor(spec.width, 6.0), cy = cellsFor(spec.height, 6.0);
+  const int gx = cellsFor(spec.width, 2.0), gy = cellsFor(spec.height, 2.0);
+  const double cellTexels = double(spec.width) / cx;
+  const Vec3 red(0.42f, 0.05f, 0.04f), amber(0.50f, 0.30f, 0.05f), slate(0.09f, 0.09f, 0.10f);
+  forEachFineSample(s, [&](std::size_t k, double u, double v) {
+    const double x = u * cx, y = v * cy;
+    const int i = int(std::floor(x)), j = int(std::floor(y));
+    const int wi = wrapIndex(i, cx), wj = wrapIndex(j, cy);
+    // Centres jittered by up to 0.1 cell and radii of 0.34-0.40 cell keep every
+    // dome inside its own cell.
+    const double px = i + 0.5 + 0.2 * (noise.hash(81, wi, wj) - 0.5);
+    const double py = j + 0.5 + 0.2 * (noise.hash(82, wi, wj) - 0.5);
+    const double radius = 0.34 + 0.06 * noise.hash(83, wi, wj);
+    const double r = std::hypot(x - px, y - py) / radius;
+    const double dome = r < 1.0 ? std::sqrt(1.0 - r * r) : 0.0;
+    const double grain = noise.fbm(u, v, gx, gy, 2, 91) - 0.5;
+    s.height[k] = float(0.9 * radius * cellTexels * dome + 0.06 * grain);
+    if (dome > 0.0) {
+      const double tone = 0.85 + 0.3 * noise.hash(84, wi, wj);
+      s.albedo[k] = (noise.hash(85, wi, wj) < 0.5 ? red : amber) * float(tone);
+      s.alpha[k] = float(0.06 + 0.04 * noise.hash(86, wi, wj));
+      s.f0[k] = 0.06f;
+    } else {
+      s.albedo[k] = slate * float(0.9 + 0.4 * grain);
+      s.alpha[k] = 0.55f;
+      s.f0[k] = 0.04f;
+    }
+  });
+  finishSurface(s);
+  return s;
+}
+
 // ---- Rays over the height field ----
 
 // First hit of the view ray through (x, y) on the top plane z = hMax, going
@@ -521,7 +562,7 @@ Btf buildHdr(const MaterialSpec& spec, const Sampling& sampling) {
 }  // namespace
 
 std::vector<std::string> materialNames() {
-  return {"default", "fabric", "black", "hdr", "tiles"};
+  return {"default", "fabric", "black", "hdr", "tiles", "studs"};
 }
 
 Btf generate(const MaterialSpec& spec, const Sampling& sampling) {
@@ -545,6 +586,8 @@ Btf generate(const MaterialSpec& spec, const Sampling& sampling) {
     btf = buildHdr(spec, sampling);
   } else if (spec.name == "tiles") {
     btf = render(buildTiles(spec), spec, sampling);
+  } else if (spec.name == "studs") {
+    btf = render(buildStuds(spec), spec, sampling);
   } else {
     std::string known;
     for (const std::string& n : materialNames()) known += (known.empty() ? "" : ", ") + n;
@@ -553,6 +596,17 @@ Btf generate(const MaterialSpec& spec, const Sampling& sampling) {
   }
   btf.name = "synthetic:" + spec.name;
   return btf;
+}
+
+void perturb(Btf& btf, std::uint64_t seed) {
+  if (seed == 0) return;
+  float* v = btf.data().data();
+  const std::int64_t n = std::int64_t(btf.data().size());
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, n),
+                    [&](const tbb::blocked_range<std::int64_t>& r) {
+                      for (std::int64_t i = r.begin(); i < r.end(); ++i)
+                        v[i] *= float(1.0 + (2.0 * hashUnit(seed, 97, i, 0) - 1.0) * 1.2e-7);
+                    });
 }
 
 }  // namespace lobe::synth

@@ -52,11 +52,19 @@ struct MaterialSpec {
 //              [-6, 6], so values span about 1e-9 .. 1e6 (stability tests).
 //   "tiles":   grey glazed tiles: flat uniform tile faces, recessed rough noisy
 //              grout; grey everywhere (export tests and benchmarks).
+//   "studs":   glossy lacquered domes, steep enough for long, sharp cast
+//              shadows, with tight highlights, on a rough slate base.
 std::vector<std::string> materialNames();
 
 // Throws lobe::InputError for an unknown name, a size outside 1..8192 or an
 // empty sampling.
 lobe::Btf generate(const MaterialSpec& spec,
                    const lobe::Sampling& sampling = lobe::Sampling::ubo2003());
+
+// Multiplies every value by 1 + u * 1.2e-7, u uniform in [-1, 1) and hashed
+// from (seed, value index): data that differ from the original at float
+// rounding (one unit in the last place), to check that a fit's result does
+// not depend on rounding. Seed 0 leaves the data as they are.
+void perturb(lobe::Btf& btf, std::uint64_t seed);
 
 }  // namespace lobe::synth
