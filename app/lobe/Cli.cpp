@@ -263,6 +263,7 @@ int cmdFit(int argc, char** argv) {
   s.lmIterations = int(a.integer("--lm-iterations", s.lmIterations, 0, 100000));
   s.replacementPasses = int(a.integer("--replace-passes", s.replacementPasses, 0, 100));
   s.lambdaMin = a.signedNumber("--lambda-min", s.lambdaMin);
+  s.editable = a.has("--editable");
   s.lambdaMax = a.number("--lambda-max", s.lambdaMax);
   const std::string init = a.get("--init", "greedy");
   if (init != "greedy" && init != "paper") throw InputError("fit: --init must be greedy or paper");

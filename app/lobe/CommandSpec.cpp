@@ -12,11 +12,16 @@
 namespace lobe::cli {
 namespace {
 
-// A default value as the help prints it: "(8)", "(0.002)".
-std::string dflt(double v) {
+// A number as the help prints it: "8", "0.002".
+std::string number(double v) {
   char buf[64];
-  std::snprintf(buf, sizeof buf, " (%g)", v);
+  std::snprintf(buf, sizeof buf, "%g", v);
   return buf;
+}
+
+// A default value as the help prints it: " (8)", " (0.002)".
+std::string dflt(double v) {
+  return " (" + number(v) + ")";
 }
 
 std::string smoothDefault() {
@@ -107,6 +112,10 @@ std::vector<CommandSpec> makeSpecs() {
             "refit the worst fraction from the texel's own initial guess" + dflt(h.rescueFraction)},
            {"--no-align", "", "do not permute a rescued texel's lobes into its neighbours' order"},
            {"--lambda-min", "L", "the lower bandwidth bound" + dflt(f.lambdaMin)},
+           {"--editable", "",
+            "physical, readable lobes: mu >= 0, bandwidths >= " +
+                number(FitSettings::kEditableLambdaFloor) +
+                ", centres with z >= 0, lobes ordered by energy"},
            {"--lambda-max", "L", "the upper bandwidth bound" + dflt(f.lambdaMax)},
            {"--resume", "", "continue from the project's checkpoint"},
            {"--from", "PROJECT", "add lobes to an earlier fit"},

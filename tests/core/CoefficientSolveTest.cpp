@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "ModelTestUtil.h"
@@ -140,6 +141,44 @@ TEST(LobeProduct, MatchesTheEquationsWrittenOut) {
     EXPECT_LT((ref - rho).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, rho.cwiseAbs().maxCoeff()));
   }
   EXPECT_GT(cappedLobes, 0) << "the cases must reach the exponent cap";
+}
+
+// Non-negative coefficients (editable fits): the solve of a case whose free
+// solution has negative entries meets the optimality conditions of mu >= 0
+// (g_j = 0 where mu_j > 0, g_j >= 0 where mu_j = 0, g = A mu - B), and no
+// non-negative point of a random cloud does better.
+TEST(CoefficientSolve, NonNegativeMeetsTheKktConditions) {
+  std::mt19937_64 rng(5);
+  const int K = 250, J = 6;
+  const Eigen::MatrixXd G = randomMatrix(K, J, rng).cwiseAbs(), T = randomMatrix(K, 3, rng);
+  const model::CoefficientSystem s = model::coefficientSystem(G, Eigen::VectorXd(), T);
+  const double inf = std::numeric_limits<double>::infinity();
+  ASSERT_LT(model::solveCoefficients(s.A, s.B, 0.0).minCoeff(), 0.0) << "must leave mu >= 0";
+  const Eigen::MatrixXd mu = model::solveCoefficients(s.A, s.B, 0.0, 0.0, inf);
+  ASSERT_GE(mu.minCoeff(), 0.0);
+  const Eigen::MatrixXd g = s.A * mu - s.B;
+  const double scale = s.B.cwiseAbs().maxCoeff();
+  int active = 0;
+  for (int c = 0; c < 3; ++c)
+    for (int j = 0; j < J; ++j) {
+      if (mu(j, c) > 1e-9) {
+        EXPECT_NEAR(g(j, c), 0.0, 1e-6 * scale) << j << "," << c;
+      } else {
+        EXPECT_GT(g(j, c), -1e-6 * scale) << j << "," << c;
+        ++active;
+      }
+    }
+  EXPECT_GT(active, 0);
+  auto objective = [&](const Eigen::VectorXd& m, int c) {
+    return 0.5 * m.dot(s.A * m) - s.B.col(c).dot(m);
+  };
+  std::uniform_real_distribution<double> step(-0.2, 0.2);
+  for (int c = 0; c < 3; ++c)
+    for (int trial = 0; trial < 2000; ++trial) {
+      Eigen::VectorXd m = mu.col(c);
+      for (int j = 0; j < J; ++j) m[j] = std::max(0.0, m[j] + step(rng));
+      EXPECT_GE(objective(m, c), objective(mu.col(c), c) - 1e-9 * scale);
+    }
 }
 
 }  // namespace

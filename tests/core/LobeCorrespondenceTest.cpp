@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <random>
 #include <vector>
@@ -85,6 +87,65 @@ TEST(LobeCorrespondence, ReorderingLeavesTheModelUnchanged) {
   const Eigen::Vector3d a = model::evaluate(L, x.data(), l, v),
                         b = model::evaluate(L, y.data(), l, v);
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(a[c], b[c], 1e-12 * (1.0 + std::abs(a[c])));
+}
+
+// lobeEnergy is the lobe's integral over the sphere in each variate, up to 2 pi
+// per variate: checked against a midpoint quadrature of exp(lambda (xi . w - 1))
+// over (cos theta, phi) for one variate, and as a product for three.
+TEST(LobeCorrespondence, LobeEnergyIsTheIntegralOverTheSphere) {
+  const double pi = 3.14159265358979323846;
+  auto integral = [&](double lambda, const Eigen::Vector3d& xi) {
+    const int n = 800;
+    double sum = 0.0;
+    for (int a = 0; a < n; ++a)
+      for (int b = 0; b < n; ++b) {
+        const double z = -1.0 + 2.0 * (a + 0.5) / n, phi = 2.0 * pi * (b + 0.5) / n;
+        const double r = std::sqrt(1.0 - z * z);
+        const Eigen::Vector3d w(r * std::cos(phi), r * std::sin(phi), z);
+        sum += std::exp(lambda * (xi.dot(w) - 1.0));
+      }
+    return sum * (2.0 / n) * (2.0 * pi / n);
+  };
+  const Eigen::Vector3d xi = Eigen::Vector3d(0.3, -0.4, 0.8).normalized();
+  for (double lambda : {0.0, 0.1, 2.0, 9.0}) {
+    const ParameterLayout L{1, 1};
+    std::vector<double> x(L.size(), 0.0);
+    x[L.mu(0, 0)] = 0.5;
+    x[L.mu(0, 1)] = 0.25;
+    x[L.mu(0, 2)] = 0.25;
+    for (int a = 0; a < 3; ++a) x[L.xi(0, 0) + a] = xi[a];
+    x[L.lambda(0, 0)] = lambda;
+    const double expected = integral(lambda, xi) / (2.0 * pi);
+    EXPECT_NEAR(lobeEnergy(L, x.data(), 0), expected, 1e-4 * expected) << lambda;
+  }
+  const ParameterLayout L3{1, 3};
+  std::vector<double> x(L3.size(), 0.0);
+  x[L3.mu(0, 0)] = 1.0;
+  const double lambdas[] = {0.5, 3.0, 12.0};
+  double product = 1.0;
+  for (int n = 0; n < 3; ++n) {
+    x[L3.xi(0, n) + 2] = 1.0;
+    x[L3.lambda(0, n)] = lambdas[n];
+    product *= integral(lambdas[n], Eigen::Vector3d::UnitZ()) / (2.0 * pi);
+  }
+  EXPECT_NEAR(lobeEnergy(L3, x.data(), 0), product, 1e-4 * product);
+}
+
+// energyOrder: the mean energy over texels decides, one order for all of them.
+TEST(LobeCorrespondence, EnergyOrderSortsByMeanEnergyOverTexels) {
+  const ParameterLayout L{3, 1};
+  const int texels = 4;
+  std::vector<double> params(std::size_t(texels) * L.size(), 0.0);
+  // Lobe energies per texel (mu in the red channel, lambda = 0: energy 2 mu).
+  const double mu[4][3] = {{1.0, 5.0, 2.0}, {1.0, 0.5, 2.0}, {1.0, 0.5, 2.0}, {1.0, 0.5, 2.0}};
+  for (int t = 0; t < texels; ++t)
+    for (int j = 0; j < L.J; ++j) {
+      double* x = params.data() + std::size_t(t) * L.size();
+      x[L.mu(j, 0)] = mu[t][j];
+      x[L.xi(j, 0) + 2] = 1.0;
+    }
+  // Means: lobe 0: 1, lobe 1: 1.625, lobe 2: 2 (the first texel alone would say 1, 0, 2).
+  EXPECT_EQ(energyOrder(L, params), (std::vector<int>{2, 1, 0}));
 }
 
 }  // namespace

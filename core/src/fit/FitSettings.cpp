@@ -13,9 +13,9 @@ void FitSettings::validate() const {
     fail(
         "--param fixed uses the halfway, light and view directions: --variates must be 1..3, got " +
         std::to_string(variates));
-  if (!(lambdaMin < lambdaMax))
+  if (!(lambdaLower() < lambdaMax))
     fail("bandwidth bounds must satisfy --lambda-min < --lambda-max, got " +
-         std::to_string(lambdaMin) + " and " + std::to_string(lambdaMax));
+         std::to_string(lambdaLower()) + " and " + std::to_string(lambdaMax));
   // The exponent lambda (d - 1) of a negative bandwidth grows to -2 lambda and
   // is capped (ModelConstants.h); below -4096 nothing is left to resolve.
   if (!(lambdaMin >= -4096.0)) fail("--lambda-min must be at least -4096");

@@ -59,7 +59,12 @@ class GreedySearch {
     centres.push_back(std::vector<Vector3d>(Np_, Vector3d::UnitZ()));
     for (int p = 0; p < peaks; ++p) {
       std::vector<Vector3d> c(Np_);
-      for (int n = 0; n < Np_; ++n) c[n] = safeNormalised(psi_[n][scoring_[order[p]]]);
+      for (int n = 0; n < Np_; ++n) {
+        Vector3d d = psi_[n][scoring_[order[p]]];
+        // Editable: the centre goes onto the upper hemisphere of its variate.
+        if (settings_.editable) d.z() = std::max(d.z(), 0.0);
+        c[n] = safeNormalised(d);
+      }
       centres.push_back(c);
     }
     const int searched = std::min(Np_, kSearchedVariates);
@@ -68,9 +73,10 @@ class GreedySearch {
 
     // Unsearched and fallback bandwidths are clamped too, so the guess stays within
     // section 7.2's bounds when they exclude 0 or 1 (a no-op for the defaults).
-    const double flat = std::clamp(0.0, settings_.lambdaMin, settings_.lambdaMax);
-    Lobe best{std::vector<Vector3d>(Np_, Vector3d::UnitZ()),
-              std::vector<double>(Np_, std::clamp(1.0, settings_.lambdaMin, settings_.lambdaMax))};
+    const double flat = std::clamp(0.0, settings_.lambdaLower(), settings_.lambdaMax);
+    Lobe best{
+        std::vector<Vector3d>(Np_, Vector3d::UnitZ()),
+        std::vector<double>(Np_, std::clamp(1.0, settings_.lambdaLower(), settings_.lambdaMax))};
     double bestGain = 0.0;
     std::vector<std::vector<double>> dots(searched, std::vector<double>(scoring_.size()));
     for (const auto& c : centres) {
@@ -80,8 +86,8 @@ class GreedySearch {
       for (int combo = 0; combo < combos; ++combo) {
         std::vector<double> lambda(Np_, flat);
         for (int n = 0, code = combo; n < searched; ++n, code /= int(kBandwidthGrid.size()))
-          lambda[n] = std::clamp(kBandwidthGrid[code % kBandwidthGrid.size()], settings_.lambdaMin,
-                                 settings_.lambdaMax);
+          lambda[n] = std::clamp(kBandwidthGrid[code % kBandwidthGrid.size()],
+                                 settings_.lambdaLower(), settings_.lambdaMax);
         double gg = 0.0;
         Vector3d gr = Vector3d::Zero();
         for (std::size_t s = 0; s < scoring_.size(); ++s) {
@@ -91,7 +97,9 @@ class GreedySearch {
           gg += g * g;
           gr += g * residual.row(scoring_[s]).transpose();
         }
-        // Energy that a least-squares multiple of this lobe removes from the residual.
+        // Energy that a least-squares multiple of this lobe removes from the residual
+        // (editable: a non-negative multiple, so only the channels it can raise).
+        if (settings_.editable) gr = gr.cwiseMax(0.0);
         const double gain = gg > 0.0 ? gr.squaredNorm() / gg : 0.0;
         if (gain > bestGain * (1.0 + 1e-12)) {
           bestGain = gain;
@@ -137,7 +145,7 @@ void greedyInitialGuess(const Btf& btf, int texel, const FitSettings& settings,
     // All coefficients by ridge-regularised least squares; the ridge (1e-10 of the
     // mean diagonal) only matters when two lobes coincide.
     const model::CoefficientSystem system = model::coefficientSystem(G, Eigen::VectorXd(), target);
-    mu = model::solveCoefficients(system.A, system.B, 1e-10, bMax);
+    mu = model::solveCoefficients(system.A, system.B, 1e-10, settings.muLower(bMax), bMax);
     residual = target - G * mu;
   }
   for (int j = 0; j < L.J; ++j) {
@@ -165,7 +173,8 @@ void appendGreedyLobe(const Btf& btf, int texel, const ParameterLayout& from, co
     gr += g * residual.row(k).transpose();
   }
   double mu[3];
-  for (int c = 0; c < 3; ++c) mu[c] = gg > 0.0 ? std::clamp(gr[c] / gg, -bMax, bMax) : 0.0;
+  for (int c = 0; c < 3; ++c)
+    mu[c] = gg > 0.0 ? std::clamp(gr[c] / gg, settings.muLower(bMax), bMax) : 0.0;
   for (int j = 0; j < from.J; ++j) {
     for (int c = 0; c < 3; ++c) out[to.mu(j, c)] = x[from.mu(j, c)];
     for (int n = 0; n < from.Np; ++n) {

@@ -114,6 +114,29 @@ void permuteLobes(const ParameterLayout& L, const std::vector<int>& slot, double
   }
 }
 
+double lobeEnergy(const ParameterLayout& L, const double* x, int j) {
+  double mu = 0.0, extent = 1.0;
+  for (int c = 0; c < 3; ++c) mu += x[L.mu(j, c)];
+  for (int n = 0; n < L.Np; ++n) {
+    const double lambda = x[L.lambda(j, n)];
+    // (1 - e^(-2 lambda)) / lambda, with its limit 2 at lambda = 0.
+    extent *= std::abs(lambda) < 1e-8 ? 2.0 : -std::expm1(-2.0 * lambda) / lambda;
+  }
+  return mu * extent;
+}
+
+std::vector<int> energyOrder(const ParameterLayout& L, const std::vector<double>& params) {
+  const std::size_t n = std::size_t(L.size()), texels = n > 0 ? params.size() / n : 0;
+  std::vector<double> mean(std::size_t(L.J), 0.0);
+  for (std::size_t t = 0; t < texels; ++t)
+    for (int j = 0; j < L.J; ++j) mean[std::size_t(j)] += lobeEnergy(L, params.data() + t * n, j);
+  std::vector<int> slot(std::size_t(L.J));
+  for (int j = 0; j < L.J; ++j) slot[std::size_t(j)] = j;
+  std::stable_sort(slot.begin(), slot.end(),
+                   [&](int a, int b) { return mean[std::size_t(a)] > mean[std::size_t(b)]; });
+  return slot;
+}
+
 bool alignLobes(const ParameterLayout& L, const double* ref, double* x) {
   const std::vector<int> slot = matchLobes(L, ref, x);
   bool changed = false;

@@ -87,7 +87,7 @@ void compassRefine(std::vector<Factor>& f, double& best, double flat, const FitS
         for (double sign : {1.0, -1.0}) {
           Factor moved = f[i];
           const double v = std::clamp(u + sign * du, 0.0, uMax);
-          moved.lambda = std::clamp(v * v, s.lambdaMin, s.lambdaMax);
+          moved.lambda = std::clamp(v * v, s.lambdaLower(), s.lambdaMax);
           if (moved.lambda != f[i].lambda) attempt(i, moved);
         }
       }

@@ -119,7 +119,7 @@ class VariateAtATime {
         nGroups_(groupByView ? in.nV : in.nL),
         nInner_(groupByView ? in.nL : in.nV),
         K_(in.K),
-        flat_(std::clamp(0.0, s_.lambdaMin, s_.lambdaMax)),
+        flat_(std::clamp(0.0, s_.lambdaLower(), s_.lambdaMax)),
         target_(K_, 3),
         w_(K_),
         psi_(L_.Np, std::vector<Vector3d>(K_)) {
@@ -482,7 +482,7 @@ class VariateAtATime {
     mu_.resize(L_.J, 3);
     for (int j = 0; j < L_.J; ++j)
       for (int c = 0; c < 3; ++c)
-        mu_(j, c) = std::clamp(picks[j].amplitude[c], -in_.bMax, in_.bMax);
+        mu_(j, c) = std::clamp(picks[j].amplitude[c], s_.muLower(in_.bMax), in_.bMax);
     error_ = errorOf(mu_);
     resolveMu();
   }
@@ -515,7 +515,7 @@ class VariateAtATime {
       lobes_[j][groupVariate_] = fitGroupFactor(a, b, lobes_[j][groupVariate_], amplitude);
       model -= G_.col(j) * mu_.row(j);
       updateColumn(j);
-      mu_.row(j) = amplitude.cwiseMax(-in_.bMax).cwiseMin(in_.bMax).transpose();
+      mu_.row(j) = amplitude.cwiseMax(s_.muLower(in_.bMax)).cwiseMin(in_.bMax).transpose();
       model += G_.col(j) * mu_.row(j);
     }
     error_ = errorOf(mu_);
@@ -537,7 +537,8 @@ class VariateAtATime {
     const model::CoefficientSystem system = model::coefficientSystem(G_, w_, target_);
     // The ridge (1e-10 of the mean diagonal, as in greedyInitialGuess) only matters
     // when two lobes coincide.
-    const Eigen::MatrixXd mu = model::solveCoefficients(system.A, system.B, 1e-10, in_.bMax);
+    const Eigen::MatrixXd mu =
+        model::solveCoefficients(system.A, system.B, 1e-10, s_.muLower(in_.bMax), in_.bMax);
     const double e = errorOf(mu);
     if (e < error_) mu_ = mu, error_ = e;
   }
@@ -547,7 +548,9 @@ class VariateAtATime {
   }
 
   const Vector3d& groupDirection(int g) const { return psi_[groupVariate_][g * nInner_]; }
-  double clampLambda(double lambda) const { return std::clamp(lambda, s_.lambdaMin, s_.lambdaMax); }
+  double clampLambda(double lambda) const {
+    return std::clamp(lambda, s_.lambdaLower(), s_.lambdaMax);
+  }
 
   const PaperInputs& in_;
   const FitSettings& s_;

@@ -33,14 +33,15 @@ void TexelFitter::bounds(const ParameterLayout& L, int offset, int size, double*
                          double* upper) const {
   for (int i = 0; i < size; ++i) {
     const int p = offset + i;
-    if (p < L.xiOffset()) {  // mu: [-b_max, b_max], section 7.2
-      lower[i] = -bMax_;
+    if (p < L.xiOffset()) {  // mu: [-b_max, b_max], section 7.2 ([0, b_max] editable)
+      lower[i] = settings_.muLower(bMax_);
       upper[i] = bMax_;
     } else if (p < L.lambdaOffset()) {  // centres: normalised inside the model
-      lower[i] = -2.0;
+      // Editable: the z component >= 0 keeps the centre on the upper hemisphere.
+      lower[i] = settings_.editable && (p - L.xiOffset()) % 3 == 2 ? 0.0 : -2.0;
       upper[i] = 2.0;
     } else if (p < L.alphaOffset()) {
-      lower[i] = settings_.lambdaMin;
+      lower[i] = settings_.lambdaLower();
       upper[i] = settings_.lambdaMax;
     } else {
       lower[i] = -settings_.alphaBound;
@@ -53,7 +54,7 @@ Eigen::MatrixXd TexelFitter::boundedLeastSquares(const Eigen::Ref<const Eigen::M
                                                  const Eigen::Ref<const Eigen::MatrixXd>& B) const {
   // A ridge of 1e-12 of the mean diagonal keeps coincident or vanishing lobes solvable
   // without moving a well-posed solution measurably.
-  return model::solveCoefficients(A, B, 1e-12, bMax_);
+  return model::solveCoefficients(A, B, 1e-12, settings_.muLower(bMax_), bMax_);
 }
 
 FitOutcome TexelFitter::fit(const std::vector<int>& texels, std::vector<double>& params,

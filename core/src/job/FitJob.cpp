@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "lobe/btf/TexelStore.h"
+#include "lobe/fit/LobeCorrespondence.h"
 #include "lobe/project/Checkpoint.h"
 #include "lobe/project/FitResult.h"
 #include "lobe/util/Error.h"
@@ -83,6 +84,7 @@ json FitJob::identity() const {
       {"lm_iterations", s.lmIterations},
       {"replace_passes", s.replacementPasses},
       {"lambda_min", s.lambdaMin},
+      {"editable", s.editable},
       {"lambda_max", s.lambdaMax},
       {"init", s.initialGuess == InitialGuessMethod::Paper ? "paper" : "greedy"}};
   return {{"input_signature", hex64(spec_.inputSignature)},
@@ -235,6 +237,15 @@ FitJobResult FitJob::fitRound(const FitJobEvents& events) {
     events.state(fitter, state_);
   }
 
+  // Editable fits: lobe j is the j-th largest by mean energy, one order for every
+  // texel of every level, so that the order never differs between neighbours.
+  if (s.editable && state_.done && !state_.params.empty()) {
+    const ParameterLayout L = s.layout();
+    const std::vector<int> slot = energyOrder(L, state_.params.back());
+    for (std::vector<double>& level : state_.params)
+      for (std::size_t t = 0; t + std::size_t(L.size()) <= level.size(); t += std::size_t(L.size()))
+        permuteLobes(L, slot, level.data() + t);
+  }
   FitRunInfo run;
   run.input = spec_.input;
   run.settings = s;

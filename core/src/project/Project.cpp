@@ -28,6 +28,9 @@ void saveProject(const std::string& path, const Project& p) {
   j["variates"] = p.settings.variates;
   j["parameterization"] = toString(p.settings.parameterization);
   j["seed"] = p.settings.seed;
+  j["editable"] = p.settings.editable;
+  j["lambda_min"] = p.settings.lambdaMin;
+  j["lambda_max"] = p.settings.lambdaMax;
   j["hierarchy"] = p.hierarchy;
   j["layout"] = "mu[J][3] xi[J][Np][3] lambda[J][Np] alpha[Np][2] per texel, texel-major";
   j["levels"] = nlohmann::json::array();
@@ -51,6 +54,11 @@ void readSettings(const nlohmann::json& j, Project& p) {
   p.settings.variates = j.at("variates").get<int>();
   p.settings.parameterization = parseParameterization(j.at("parameterization").get<std::string>());
   p.settings.seed = j.value("seed", std::uint64_t(1));
+  // Projects written before these keys were fitted unconstrained, within the
+  // bounds of the time (FitSettings' defaults).
+  p.settings.editable = j.value("editable", false);
+  p.settings.lambdaMin = j.value("lambda_min", p.settings.lambdaMin);
+  p.settings.lambdaMax = j.value("lambda_max", p.settings.lambdaMax);
   p.report = j.value("report", nlohmann::json::object());
   p.hierarchy = j.value("hierarchy", nlohmann::json::object());
   p.history = j.value("history", nlohmann::json::array());

@@ -2,6 +2,7 @@
 // User-facing settings of a per-texel fit (section 6.2, bounds of section 7.2).
 // Invalid settings are rejected where they enter: validate() throws InputError.
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 
@@ -52,6 +53,20 @@ struct FitSettings {
   double lambdaMin = -32.0;
   double lambdaMax = 32.0;
   double alphaBound = 1.0;
+
+  // Editable fits (`lobe fit --editable`): every lobe physical and readable, at
+  // some cost in SE ratio (docs/BENCHMARKS.md): mu >= 0 in every channel,
+  // bandwidths >= kEditableLambdaFloor (no lobe grows away from its centre),
+  // centres on the upper hemisphere (z >= 0) of their variate, and lobe j the
+  // j-th largest by its mean energy over the texture (orderLobesByEnergy).
+  bool editable = false;
+  static constexpr double kEditableLambdaFloor = 0.1;
+  // The lower bound of every mu for a texel bound of bMax (section 7.2: -bMax).
+  double muLower(double bMax) const { return editable ? 0.0 : -bMax; }
+  // The lower bandwidth bound in effect (lambdaMin, raised to the floor when editable).
+  double lambdaLower() const {
+    return editable ? std::max(lambdaMin, kEditableLambdaFloor) : lambdaMin;
+  }
 
   // L-BFGS-B corrections. 20 rather than the customary 5: the recovery tests
   // converged about twice as far in the same iterations with 20 than with 6, and

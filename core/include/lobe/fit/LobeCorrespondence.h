@@ -37,4 +37,14 @@ void permuteLobes(const ParameterLayout& L, const std::vector<int>& slot, double
 // Both: puts x's lobes into ref's order. Returns true if the order changed.
 bool alignLobes(const ParameterLayout& L, const double* ref, double* x);
 
+// The energy of lobe j of one texel's x: sum_c mu_jc prod_n (1 - e^(-2 lambda_jn)) /
+// lambda_jn, the integral of Eq. (4) over the sphere in each variate, up to a
+// factor 2 pi per variate (a lobe's reflected energy under unit light).
+double lobeEnergy(const ParameterLayout& L, const double* x, int j);
+
+// One order for every texel of `params` (texel-major, L.size() per texel): slot[b]
+// = the lobe with the b-th largest mean energy, ties by index. A single
+// permutation keeps lobe j of a texel lobe j of its neighbours.
+std::vector<int> energyOrder(const ParameterLayout& L, const std::vector<double>& params);
+
 }  // namespace lobe

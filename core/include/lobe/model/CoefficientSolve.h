@@ -34,4 +34,10 @@ Eigen::MatrixXd solveCoefficients(const Eigen::Ref<const Eigen::MatrixXd>& A,
                                   const Eigen::Ref<const Eigen::MatrixXd>& B, double ridge,
                                   double bound = std::numeric_limits<double>::infinity());
 
+// The same within lower <= mu <= upper (lower = 0: non-negative coefficients,
+// FitSettings::editable).
+Eigen::MatrixXd solveCoefficients(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                  const Eigen::Ref<const Eigen::MatrixXd>& B, double ridge,
+                                  double lower, double upper);
+
 }  // namespace lobe::model
