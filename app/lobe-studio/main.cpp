@@ -7,6 +7,7 @@
 // says so and points at the headless CLI.
 
 #include <QApplication>
+#include <QElapsedTimer>
 #include <QMessageBox>
 #include <QSurfaceFormat>
 #include <QTimer>
@@ -15,6 +16,7 @@
 #include <cstring>
 #include <exception>
 
+#include "Probe.h"
 #include "lobe/ui/MainWindow.h"
 #include "lobe/ui/views/PreviewView.h"
 
@@ -33,6 +35,8 @@ const char* kUsage =
     "  -h, --help      show this help and exit\n"
     "  --version       show the version and exit\n"
     "  --no-recovery   do not offer to recover an autosaved project\n"
+    "  --probe         measure start-to-first-paint and view-mode switches on PATH\n"
+    "                  (default @default), print them as JSON and quit\n"
     "\n"
     "Qt's own options (-platform, -style, ...) are accepted too.\n";
 
@@ -74,7 +78,9 @@ class StudioApplication : public QApplication {
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool recovery = true;
+  QElapsedTimer sinceStart;
+  sinceStart.start();
+  bool recovery = true, probe = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "-h") || !std::strcmp(argv[i], "--help")) {
       std::fputs(kUsage, stdout);
@@ -85,6 +91,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (!std::strcmp(argv[i], "--no-recovery")) recovery = false;
+    if (!std::strcmp(argv[i], "--probe")) probe = recovery = false;
   }
   if (!hasDisplay()) {
     std::fputs(
@@ -112,7 +119,7 @@ int main(int argc, char** argv) {
   QString target;
   for (int i = 1; i < args.size(); ++i) {
     if (args[i].startsWith("--") || (args[i].startsWith('-') && args[i].size() > 1)) {
-      if (args[i] != "--no-recovery") {
+      if (args[i] != "--no-recovery" && args[i] != "--probe") {
         std::fprintf(stderr, "lobe-studio: unknown option '%s' (see --help)\n",
                      qPrintable(args[i]));
         return 2;
@@ -128,13 +135,20 @@ int main(int argc, char** argv) {
   }
 
   lobe::ui::MainWindow window;
+  if (probe) {
+    window.setAutosaveInterval(0);
+    lobe::studio::startProbe(window, target.isEmpty() ? "@default" : target, sinceStart);
+    window.show();
+    return app.exec();
+  }
   window.restoreLayout();
   window.show();
   const bool wasRecoverable = recovery;
+  // The window paints first; the input is prepared in the background.
   QTimer::singleShot(0, &window, [&window, target, wasRecoverable] {
     const bool recovered = wasRecoverable && window.offerRecovery();
     lobe::ui::MainWindow::markSessionStarted();
-    if (!target.isEmpty() && !recovered) window.openPath(target);
+    if (!target.isEmpty() && !recovered) window.openPathInBackground(target);
   });
   return app.exec();
 }

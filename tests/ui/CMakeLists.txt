@@ -24,8 +24,10 @@ foreach(source ${LOBE_UI_TEST_SOURCES})
   set(target lobe_ui_${name})
   add_executable(${target} ${source} ${LOBE_UI_TEST_HELPERS})
   target_link_libraries(${target} PRIVATE lobe::ui lobe::warnings Qt6::Test)
+  # ui/src too: the tests look at private widgets (the fit chart).
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
-                                               ${CMAKE_SOURCE_DIR}/tests/common)
+                                               ${CMAKE_SOURCE_DIR}/tests/common
+                                               ${CMAKE_SOURCE_DIR}/ui/src)
   target_compile_definitions(${target} PRIVATE LOBE_CLI_PATH="$<TARGET_FILE:lobe>"
                                                LOBE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                                LOBE_UI_STALL_BOUND_MS=${LOBE_UI_STALL_BOUND_MS})
@@ -35,6 +37,24 @@ foreach(source ${LOBE_UI_TEST_SOURCES})
     add_dependencies(${target} lobe-studio)
   endif()
   set(labels ui)
+  if(name STREQUAL "LayoutGlTest")
+    # One Xvfb screen per case: 1366x768, 1920x1080, and 1920x1080 at twice the
+    # scale (a 960x540 logical screen), each with the default layout it should get.
+    foreach(case "1366x768|1366x768|medium|1" "1920x1080|1920x1080|wide|1"
+                 "1920x1080.scale2|1920x1080|narrow|2")
+      string(REPLACE "|" ";" fields "${case}")
+      list(GET fields 0 label)
+      list(GET fields 1 screen)
+      list(GET fields 2 layout)
+      list(GET fields 3 scale)
+      add_test(NAME ui.${name}.${label}
+               COMMAND ${LOBE_XVFB_RUN} -a -s "-screen 0 ${screen}x24" $<TARGET_FILE:${target}>)
+      set_tests_properties(ui.${name}.${label} PROPERTIES
+        RESOURCE_LOCK xvfb LABELS "ui;gl" TIMEOUT ${LOBE_UI_TEST_TIMEOUT}
+        ENVIRONMENT "LOBE_LAYOUT_NAME=${label};LOBE_EXPECT_SCREEN=${screen};LOBE_EXPECT_LAYOUT=${layout};QT_SCALE_FACTOR=${scale}")
+    endforeach()
+    continue()
+  endif()
   if(name MATCHES "GlTest$")
     # Label gl as well: these draw through Mesa, which .ci/sanitize runs without
     # leak detection (llvmpipe's own leaks; see there).

@@ -16,6 +16,7 @@
 #include <set>
 
 #include "FitTestUtil.h"
+#include "fit/FitChartView.h"
 #include "lobe/ui/StudioDocument.h"
 #include "lobe/ui/edit/LobeEditor.h"
 #include "lobe/ui/fit/ErrorMapView.h"
@@ -27,10 +28,14 @@ using namespace lobe::ui;
 
 namespace {
 
-QLineSeries* lastSeries(FitPanel& panel) {
-  auto* view = panel.findChild<QChartView*>("chart");
-  if (!view || view->chart()->series().isEmpty()) return nullptr;
-  return qobject_cast<QLineSeries*>(view->chart()->series().back());
+FitChartView* chartOf(FitPanel& panel) {
+  return panel.findChild<FitChartView*>("chart");
+}
+
+// The samples of the current run, every level's curve in order.
+QList<QPointF> runPoints(FitPanel& panel) {
+  FitChartView* chart = chartOf(panel);
+  return chart ? chart->points(panel.controller()->runIndex()) : QList<QPointF>{};
 }
 
 void setModel(FitPanel& panel, int J, int Np) {
@@ -76,12 +81,15 @@ void FitPanelTest::startFitsWithoutStallingAndUndoes() {
   // Samples of what the widgets show, taken by the event loop as the fit runs.
   std::vector<int> points;
   std::set<int> levelValues, texelValues;
+  std::set<QString> timeLeftTexts;
+  auto* timeLeft = panel.findChild<QLabel*>("timeLeft");
+  QVERIFY(timeLeft);
   QTimer sampler;
   QObject::connect(&sampler, &QTimer::timeout, [&] {
-    QLineSeries* s = lastSeries(panel);
-    points.push_back(s ? int(s->count()) : 0);
+    points.push_back(int(runPoints(panel).size()));
     levelValues.insert(levelBar->value());
     texelValues.insert(texelBar->value());
+    if (timeLeft->text().contains(" s ")) timeLeftTexts.insert(timeLeft->text());
   });
   // The first paint (the chart's) is not the fit's: the probe starts after it.
   QVERIFY(QTest::qWaitForWindowExposed(&panel));
@@ -110,9 +118,24 @@ void FitPanelTest::startFitsWithoutStallingAndUndoes() {
   QVERIFY(std::set<int>(points.begin(), points.end()).size() >= 3);
   QVERIFY(levelValues.size() >= 2);
   QVERIFY(texelValues.size() >= 2);
-  QLineSeries* series = lastSeries(panel);
-  QVERIFY(series && series->count() >= 3);
-  QVERIFY(series->name().contains("J=2 Np=1"));
+  QVERIFY(runPoints(panel).size() >= 3);
+  const int run = panel.controller()->runIndex();
+  FitChartView* chart = chartOf(panel);
+  QVERIFY(!chart->levelCurves(run).isEmpty());
+  QVERIFY(chart->levelCurves(run).front()->name().contains("J=2 Np=1"));
+
+  // The chart of the live fit: one curve per level, a boundary where each later
+  // level began, and a best-so-far line that never rises.
+  // (A level so quick that no sample of it reached the GUI has no curve.)
+  const int curves = int(chart->levelCurves(run).size());
+  QVERIFY2(curves >= 2 && curves <= doc.pyramid().levelCount(),
+           qPrintable(QString::number(curves)));
+  QCOMPARE(int(chart->levelStarts(run).size()), curves - 1);
+  QVERIFY(std::is_sorted(chart->levelStarts(run).begin(), chart->levelStarts(run).end()));
+  const QList<QPointF> best = chart->bestSoFar(run)->points();
+  QVERIFY(!best.isEmpty());
+  for (int i = 1; i < best.size(); ++i) QVERIFY(best[i].y() <= best[i - 1].y());
+  QVERIFY(timeLeftTexts.size() >= 2);
 
   // A project with the CLI's report, whose SE ratio an independent evaluation
   // of the stored (half-rounded) parameters reproduces.
@@ -182,7 +205,7 @@ void FitPanelTest::pauseStopsTheClockAndResumeFinishes() {
   QSignalSpy finished(panel.controller(), &FitController::finished);
   QSignalSpy progress(panel.controller(), &FitController::progress);
   QTest::mouseClick(start, Qt::LeftButton);
-  QTRY_VERIFY_WITH_TIMEOUT(lastSeries(panel) && lastSeries(panel)->count() >= 3, 120000);
+  QTRY_VERIFY_WITH_TIMEOUT(runPoints(panel).size() >= 3, 120000);
   QVERIFY(pause->isEnabled());
   QVERIFY(!resume->isEnabled());
   QTest::mouseClick(pause, Qt::LeftButton);
@@ -192,14 +215,13 @@ void FitPanelTest::pauseStopsTheClockAndResumeFinishes() {
   QVERIFY(resume->isEnabled());
   QVERIFY(doc.busy());
 
-  QLineSeries* series = lastSeries(panel);
-  const int count = int(series->count());
-  const double lastT = series->points().back().x();
+  const int count = int(runPoints(panel).size());
+  const double lastT = runPoints(panel).back().x();
   const int events = int(progress.count());
   QTest::qWait(1500);
   // Paused: no new samples and the fit's clock did not move.
-  QCOMPARE(int(series->count()), count);
-  QCOMPARE(series->points().back().x(), lastT);
+  QCOMPARE(int(runPoints(panel).size()), count);
+  QCOMPARE(runPoints(panel).back().x(), lastT);
   QCOMPARE(int(progress.count()), events);
 
   // New smoothness weights while paused apply to the rest of the fit.
@@ -211,10 +233,10 @@ void FitPanelTest::pauseStopsTheClockAndResumeFinishes() {
   QVERIFY(doc.hasProject());
   QCOMPARE(doc.project().report["smooth"][0].get<double>(), 0.002);
   QCOMPARE(doc.project().hierarchy["smooth"][0].get<double>(), 0.002);
-  QVERIFY(series->count() > count);
+  QVERIFY(runPoints(panel).size() > count);
   // The 1.5 s pause is not fitting time: the samples continue without a jump
   // (they come several times a second).
-  const QList<QPointF> pts = series->points();
+  const QList<QPointF> pts = runPoints(panel);
   for (int i = count; i < pts.size(); ++i)
     QVERIFY2(
         pts[i].x() - pts[i - 1].x() < 1.0,
@@ -239,7 +261,7 @@ void FitPanelTest::cancelLeavesTheProjectAlone() {
   QSignalSpy finished(panel.controller(), &FitController::finished);
   QVERIFY(!cancel->isEnabled());
   QTest::mouseClick(start, Qt::LeftButton);
-  QTRY_VERIFY_WITH_TIMEOUT(lastSeries(panel) && lastSeries(panel)->count() >= 2, 120000);
+  QTRY_VERIFY_WITH_TIMEOUT(runPoints(panel).size() >= 2, 120000);
   QVERIFY(cancel->isEnabled());
   QTest::mouseClick(cancel, Qt::LeftButton);
   QVERIFY(cancelled.wait(60000));
@@ -249,6 +271,12 @@ void FitPanelTest::cancelLeavesTheProjectAlone() {
   QVERIFY(start->isEnabled());
   QVERIFY(doc.project().params == before);
   QCOMPARE(doc.undoStack()->count(), 0);
+  // The progress shows no level of a fit that is no more.
+  auto* levelBar = panel.findChild<QProgressBar*>("levelProgress");
+  auto* texelBar = panel.findChild<QProgressBar*>("texelProgress");
+  QCOMPARE(levelBar->value(), 0);
+  QCOMPARE(texelBar->value(), 0);
+  QVERIFY(panel.findChild<QLabel*>("timeLeft")->text().isEmpty());
 }
 
 QTEST_MAIN(FitPanelTest)

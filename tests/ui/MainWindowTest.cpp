@@ -54,7 +54,8 @@ class MainWindowTest : public QObject {
     for (const char* id : {"slices", "preview"}) {
       QDockWidget* d = w.panel(id);
       QVERIFY2(d, id);
-      QVERIFY(d->isVisible());
+      // Open (on a small screen a tab behind another one).
+      QVERIFY(d->toggleViewAction()->isChecked());
       QCOMPARE(w.dockWidgetArea(d), Qt::RightDockWidgetArea);
     }
     // This platform (offscreen) has no OpenGL: the preview dock says so
@@ -68,7 +69,7 @@ class MainWindowTest : public QObject {
     auto* extra = new QWidget;
     QDockWidget* dock = w.addPanel("extra", "Extra", extra, Qt::BottomDockWidgetArea);
     QCOMPARE(w.panel("extra"), dock);
-    QCOMPARE(dock->widget(), extra);
+    QCOMPARE(w.panelContent("extra"), extra);
     QCOMPARE(dock->objectName(), QString("panel.extra"));
     QMenu* view = w.menuNamed("&View");
     QMenu* panels = nullptr;
@@ -97,7 +98,7 @@ class MainWindowTest : public QObject {
     QVERIFY(!again.panel("preview")->isVisible());
     QCOMPARE(again.dockWidgetArea(again.panel("slices")), Qt::LeftDockWidgetArea);
     again.resetLayout();
-    QVERIFY(again.panel("preview")->isVisible());
+    QVERIFY(again.panel("preview")->toggleViewAction()->isChecked());
     QCOMPARE(again.dockWidgetArea(again.panel("slices")), Qt::RightDockWidgetArea);
   }
 

@@ -9,9 +9,12 @@
 #include <QTest>
 #include <cstring>
 
+#include <QLabel>
 #include "UiTestUtil.h"
+#include "fit/FitChartView.h"
 #include "lobe/ui/MainWindow.h"
 #include "lobe/ui/StudioDocument.h"
+#include "lobe/ui/fit/ErrorMapView.h"
 
 using namespace lobe;
 using namespace lobe::ui;
@@ -40,6 +43,29 @@ void compareProjects(const Project& a, const Project& b) {
   QCOMPARE(QString::fromStdString(b.hierarchy.dump()), QString::fromStdString(a.hierarchy.dump()));
   QCOMPARE(QString::fromStdString(b.report.dump()), QString::fromStdString(a.report.dump()));
   QCOMPARE(QString::fromStdString(b.history.dump()), QString::fromStdString(a.history.dump()));
+  QVERIFY(bitIdentical(a.errorMap, b.errorMap));
+}
+
+// The error map dock shows the project's E_err, the chart its trace, and the
+// fit panel its SE ratio.
+void checkResultsShown(MainWindow& w, const Project& p) {
+  auto* map = w.findChild<ErrorMapView*>();
+  QVERIFY(map);
+  QCOMPARE(map->mapWidth(), p.width);
+  QCOMPARE(map->mapHeight(), p.height);
+  QVERIFY(!map->isStale());
+  for (std::size_t t = 0; t < p.errorMap.size(); ++t)
+    QCOMPARE(map->errors()[qsizetype(t)], float(p.errorMap[t]));
+  auto* chart = w.findChild<FitChartView*>("chart");
+  QVERIFY(chart);
+  QCOMPARE(chart->runCount(), 1);
+  QCOMPARE(chart->pointCount(1001), int(p.report.at("trace").size()));
+  QVERIFY(chart->levelStarts(1001).size() >= 1);
+  auto* status = w.findChild<QLabel*>("status");
+  QVERIFY(status);
+  QVERIFY2(status->text().contains(
+               QString::number(p.report.at("se_ratio_percent").get<double>(), 'f', 4)),
+           qPrintable(status->text()));
 }
 
 }  // namespace
@@ -48,6 +74,7 @@ class ProjectTest : public QObject {
   Q_OBJECT
 
   QTemporaryDir tmp_;
+  QString fitted_;  // the CLI's project of realFitSaveReopenIdentical
 
  private slots:
   void initTestCase() { test::isolateSettings("ProjectTest"); }
@@ -56,6 +83,7 @@ class ProjectTest : public QObject {
   void realFitSaveReopenIdentical() {
     const QString fitted = test::fitDefaultProject(tmp_.path());
     QVERIFY(!fitted.isEmpty());
+    fitted_ = fitted;
     const Project original = loadProject(fitted.toStdString());
     QVERIFY(!original.levels.empty());
     const QString copy = tmp_.filePath("copy.lobe");
@@ -74,6 +102,70 @@ class ProjectTest : public QObject {
     compareProjects(original, reopened.document()->project());
     compareProjects(original, loadProject(copy.toStdString()));
     QVERIFY(!QFile::exists(copy + ".tmp"));  // the atomic write left nothing behind
+  }
+
+  // A project keeps its results and the view: the error map and the trace of
+  // its fit, its SE ratio, and the picked texel, selection, pair, display mode,
+  // exposure, gamma, gain and camera, as they were when it was saved.
+  void resultsAndViewStateComeBack() {
+    QVERIFY(!fitted_.isEmpty());
+    const Project cli = loadProject(fitted_.toStdString());
+    // What `lobe fit` writes: the finest level's E_err and the trace, no view.
+    QCOMPARE(qsizetype(cli.errorMap.size()), qsizetype(cli.width) * cli.height);
+    QVERIFY(cli.report.at("trace").size() >= 3);
+    QVERIFY(cli.studio.empty());
+    const QString saved = tmp_.filePath("with-view.lobe");
+    const std::vector<float> camera = {0.5f, 1.0f, 2.5f, 0.0f, 0.1f, 0.0f, 0.0f, 1.0f, 0.0f, 35.0f};
+    {
+      MainWindow w;
+      w.setAutosaveInterval(0);
+      QVERIFY2(w.openPath(fitted_), qPrintable(w.lastError()));
+      checkResultsShown(w, cli);
+      StudioDocument* doc = w.document();
+      doc->setPickedTexel(37);
+      doc->setSelection(QRect(2, 3, 4, 5));
+      doc->setPair(5, 9);
+      doc->setDisplayMode(DisplayMode::Difference);
+      doc->setExposure(1.5);
+      doc->setGamma(2.0);
+      doc->setDifferenceGain(8.0);
+      doc->setCameraState(camera);
+      QVERIFY2(w.saveAs(saved), qPrintable(w.lastError()));
+    }
+    MainWindow reopened;
+    reopened.setAutosaveInterval(0);
+    QVERIFY2(reopened.openPath(saved), qPrintable(reopened.lastError()));
+    checkResultsShown(reopened, cli);
+    const StudioDocument* doc = reopened.document();
+    QCOMPARE(doc->pickedTexel(), 37);
+    QCOMPARE(doc->selection(), QRect(2, 3, 4, 5));
+    QCOMPARE(doc->lightIndex(), 5);
+    QCOMPARE(doc->viewIndex(), 9);
+    QCOMPARE(int(doc->displayMode()), int(DisplayMode::Difference));
+    QCOMPARE(doc->exposure(), 1.5);
+    QCOMPARE(doc->gamma(), 2.0);
+    QCOMPARE(doc->differenceGain(), 8.0);
+    QVERIFY(doc->cameraState() == camera);
+    // The saved view is the project's; its parameters are the CLI's, bit for bit.
+    compareProjects(cli, doc->project());
+  }
+
+  // A project of an earlier version (no view, no error map) opens as before.
+  void projectWithoutResultsOpens() {
+    MainWindow w;
+    w.setAutosaveInterval(0);
+    QVERIFY(w.openPath("@default"));
+    const Project old = test::randomProject(*w.document(), 21);
+    const QString path = tmp_.filePath("old.lobe");
+    saveProject(path.toStdString(), old);
+    MainWindow reopened;
+    reopened.setAutosaveInterval(0);
+    QVERIFY2(reopened.openPath(path), qPrintable(reopened.lastError()));
+    QVERIFY(reopened.document()->project().errorMap.empty());
+    auto* map = reopened.findChild<ErrorMapView*>();
+    QVERIFY(map);
+    QCOMPARE(map->mapWidth(), 0);
+    compareProjects(old, reopened.document()->project());
   }
 
   // Known parameters (two levels, a report and a history) set in the document.

@@ -86,7 +86,7 @@ class ScreenshotGlTest : public QObject {
     // A fit from the Fit panel, so the live chart and the error map are drawn too.
     QDockWidget* fitDock = window.panel("fit");
     QVERIFY(fitDock);
-    auto* fitPanel = qobject_cast<FitPanel*>(fitDock->widget());
+    auto* fitPanel = qobject_cast<FitPanel*>(window.panelContent("fit"));
     QVERIFY(fitPanel);
     QSignalSpy finished(fitPanel->controller(), &FitController::finished);
     fitPanel->controller()->start(fitPanel->request());
@@ -94,13 +94,13 @@ class ScreenshotGlTest : public QObject {
     doc->setPickedTexel(13 * doc->width() + 18);
     settle();
     save(window.grab().toImage(), "main-window.png");
-    save(fitDock->widget()->grab().toImage(), "fit-panel.png");
+    save(window.panelContent("fit")->grab().toImage(), "fit-panel.png");
     QDockWidget* errorDock = window.panel("errormap");
     QVERIFY(errorDock);
     errorDock->setFloating(true);
     errorDock->resize(520, 420);
     settle();
-    save(errorDock->widget()->grab().toImage(), "error-map.png");
+    save(window.panelContent("errormap")->grab().toImage(), "error-map.png");
     errorDock->setFloating(false);
 
     const struct {
@@ -143,8 +143,8 @@ class ScreenshotGlTest : public QObject {
     }
     QVERIFY(!view->rawFrame().isNull());
     // Driven through the panel's own controls, so the captures show them right.
-    auto* mesh = preview->widget()->findChild<QComboBox*>("previewMesh");
-    auto* order = preview->widget()->findChild<QComboBox*>("previewMode");
+    auto* mesh = window.panelContent("preview")->findChild<QComboBox*>("previewMesh");
+    auto* order = window.panelContent("preview")->findChild<QComboBox*>("previewMode");
     QVERIFY(mesh && order);
     const struct {
       PreviewView::MeshKind mesh;
@@ -162,7 +162,7 @@ class ScreenshotGlTest : public QObject {
       settle();
       save(view->grabFramebuffer(), r.file);
     }
-    save(preview->widget()->grab().toImage(), "preview-panel.png");
+    save(window.panelContent("preview")->grab().toImage(), "preview-panel.png");
     preview->setFloating(false);
   }
 };

@@ -86,8 +86,7 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), document_(new Stu
   addPanel("slices", tr("Slices"), sliceView_, Qt::RightDockWidgetArea);
   addPanel("preview", tr("3D Preview"), previewPanel_, Qt::RightDockWidgetArea);
   addFitEditPanels();
-  defaultState_ = saveState();
-  resize(1600, 1000);
+  arrangeForScreen();
 
   connect(document_, &StudioDocument::modifiedChanged, this, &MainWindow::refreshTitle);
   connect(document_, &StudioDocument::projectChanged, this, &MainWindow::refreshTitle);
@@ -103,6 +102,10 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), document_(new Stu
 // is no longer a MainWindow, so none of its signals may reach this any more.
 MainWindow::~MainWindow() {
   document_->disconnect(this);
+  // A background open stops at its next progress report (a sample being
+  // generated finishes first); its result, queued to this, is dropped.
+  if (openCancel_) *openCancel_ = true;
+  if (openThread_.joinable()) openThread_.join();
 }
 
 void MainWindow::applyStudioStyle() {
@@ -136,18 +139,6 @@ void MainWindow::applyStudioStyle() {
 
 PreviewView* MainWindow::previewView() const {
   return previewPanel_->view();
-}
-
-QDockWidget* MainWindow::addPanel(const QString& id, const QString& title, QWidget* widget,
-                                  Qt::DockWidgetArea area) {
-  auto* dock = new QDockWidget(title, this);
-  dock->setObjectName("panel." + id);
-  dock->setWidget(widget);
-  dock->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable |
-                    QDockWidget::DockWidgetClosable);
-  addDockWidget(area, dock);
-  if (panelsMenu_) panelsMenu_->addAction(dock->toggleViewAction());
-  return dock;
 }
 
 QDockWidget* MainWindow::panel(const QString& id) const {
@@ -211,6 +202,13 @@ void MainWindow::buildMenus() {
     view->addAction(m.text, this, [this, mode] { document_->setDisplayMode(mode); })
         ->setShortcut(QKeySequence(m.key));
   }
+  // A/B comparison as in tev: one key flips between the measured and the fit.
+  QAction* flip = view->addAction(tr("Flip Raw \u2194 Fitted"), this, [this] {
+    document_->setDisplayMode(document_->displayMode() == DisplayMode::Raw ? DisplayMode::Fitted
+                                                                           : DisplayMode::Raw);
+  });
+  flip->setObjectName("flipRawFitted");
+  flip->setShortcut(QKeySequence(Qt::Key_A));
   view->addAction(tr("Exposure &Up"), this,
                   [this] { document_->setExposure(document_->exposure() + 0.5); })
       ->setShortcut(QKeySequence(Qt::Key_Plus));
@@ -225,6 +223,8 @@ void MainWindow::buildMenus() {
 
   menuNamed(tr("F&it"));  // filled by the fit panel, kept before Help
   QMenu* help = menuNamed(tr("&Help"));
+  help->addAction(tr("&Keyboard Shortcuts"), this, &MainWindow::showShortcuts)
+      ->setShortcut(QKeySequence(QKeySequence::HelpContents));
   help->addAction(tr("&About Lobe Studio"), this, &MainWindow::about)
       ->setMenuRole(QAction::AboutRole);
   help->addAction(tr("About &Qt"), qApp, &QApplication::aboutQt);
@@ -242,11 +242,11 @@ void MainWindow::addFitEditPanels() {
     }
   });
   fitAction_->setShortcut(QKeySequence(Qt::Key_F5));
+  for (QAction* a : {fitPanel->pauseAction(), fitPanel->resumeAction(), fitPanel->cancelAction()})
+    fitMenu->addAction(a);
   auto* errorMap = new ErrorMapView(document_, this);
   errorMap->setController(fitPanel->controller());
-  QDockWidget* errors = addPanel("errormap", tr("Error Map"), errorMap, Qt::LeftDockWidgetArea);
-  splitDockWidget(panel("fit"), errors, Qt::Vertical);
-  resizeDocks({panel("fit"), errors}, {640, 300}, Qt::Vertical);
+  addPanel("errormap", tr("Error Map"), errorMap, Qt::LeftDockWidgetArea);
   auto* editor = new LobeEditor(document_, this);
   editor->setFitController(fitPanel->controller());
   // The centres on the fitted discs, where moving them shows at once.
@@ -254,12 +254,7 @@ void MainWindow::addFitEditPanels() {
     editor->installOverlay(sliceView_->hemisphere(role, HemisphereView::Content::Fitted));
   connect(editor, &LobeEditor::failed, this,
           [this](const QString& message) { showError(tr("Lobe editor"), message); });
-  QDockWidget* lobes = addPanel("lobes", tr("Lobe Editor"), editor, Qt::LeftDockWidgetArea);
-  if (panel("fit")) tabifyDockWidget(panel("fit"), lobes);
-  if (panel("fit")) panel("fit")->raise();
-  // The right column: slices above, the preview below.
-  if (panel("slices") && panel("preview"))
-    splitDockWidget(panel("slices"), panel("preview"), Qt::Vertical);
+  addPanel("lobes", tr("Lobe Editor"), editor, Qt::LeftDockWidgetArea);
 }
 
 void MainWindow::addExport() {
@@ -340,11 +335,14 @@ bool MainWindow::saveAsDialog() {
   if (!document_->hasProject()) return save();
   QString start = document_->projectPath();
   if (start.isEmpty() || start == autosavePath())
-    start = QDir::home().filePath(
-        QString(document_->inputSpec()).remove('@').replace(':', '-').section('/', -1) + ".lobe");
+    start = QDir(QSettings().value("files/lastDir", QDir::homePath()).toString())
+                .filePath(
+                    QString(document_->inputSpec()).remove('@').replace(':', '-').section('/', -1) +
+                    ".lobe");
   QString path =
       QFileDialog::getSaveFileName(this, tr("Save Project"), start, tr("Lobe projects (*.lobe)"));
   if (path.isEmpty()) return false;
+  QSettings().setValue("files/lastDir", QFileInfo(path).absolutePath());
   if (!isProjectPath(path)) path += ".lobe";
   return saveAs(path);
 }
@@ -546,41 +544,6 @@ bool MainWindow::offerRecovery() {
   document_->setModified(true);
   refreshTitle();
   return true;
-}
-
-// ---- Layout ----------------------------------------------------------------------
-
-void MainWindow::saveLayout() {
-  QSettings s;
-  s.setValue("layout/geometry", saveGeometry());
-  s.setValue("layout/state", saveState());
-}
-
-bool MainWindow::restoreLayout() {
-  QSettings s;
-  const bool g = restoreGeometry(s.value("layout/geometry").toByteArray());
-  const bool st = restoreState(s.value("layout/state").toByteArray());
-  return g && st;
-}
-
-void MainWindow::resetLayout() {
-  restoreState(defaultState_);
-  for (QDockWidget* d : findChildren<QDockWidget*>()) d->show();
-}
-
-void MainWindow::about() {
-  QMessageBox box(this);
-  box.setWindowTitle(tr("About Lobe Studio"));
-  box.setIconPixmap(QIcon(":/icons/lobe-studio.svg").pixmap(64, 64));
-  box.setText(tr("<h3>Lobe Studio</h3>"
-                 "<p>Fits measured BTFs with sums of products of spherical Gaussians "
-                 "(Tsai, Fang, Lin, Shih: <i>Modeling bidirectional texture functions with "
-                 "multivariate spherical radial basis functions</i>, 2011), shows raw against "
-                 "fitted against difference for any texel, light and view, and exports "
-                 "parameter textures for engines.</p>"
-                 "<p>Batch work: the <tt>lobe</tt> command line. Qt %1.</p>")
-                  .arg(QString::fromLatin1(qVersion())));
-  box.exec();
 }
 
 }  // namespace lobe::ui

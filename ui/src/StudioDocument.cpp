@@ -26,15 +26,29 @@ void StudioDocument::requireIdle(const char* what) const {
 
 void StudioDocument::openInput(const QString& spec, bool keepProject) {
   requireIdle("open");
-  const std::string s = spec.toStdString();
-  const auto source = io::openInput(s);
-  TexelStore finest = io::inputStore(*source);
+  installInput(prepareInput(spec), keepProject);
+}
+
+StudioDocument::PreparedInput StudioDocument::prepareInput(
+    const QString& spec, std::function<bool(std::size_t, std::size_t)> progress) {
+  const auto source = io::openInput(spec.toStdString());
+  StoreBuildOptions options;
+  options.progress = std::move(progress);
+  TexelStore finest = io::inputStore(*source, options);
   const auto [lo, hi] = finest.valueRange();
-  auto pyramid = std::make_unique<Pyramid>(Pyramid::build(std::move(finest)));
-  // Nothing above threw: the document changes only now.
-  pyramid_ = std::move(pyramid);
-  inputMax_ = std::max(std::abs(double(lo)), std::abs(double(hi)));
-  inputSpec_ = spec;
+  PreparedInput p;
+  p.spec = spec;
+  p.pyramid = std::make_shared<Pyramid>(Pyramid::build(std::move(finest)));
+  p.inputMax = std::max(std::abs(double(lo)), std::abs(double(hi)));
+  return p;
+}
+
+void StudioDocument::installInput(PreparedInput prepared, bool keepProject) {
+  requireIdle("open");
+  // Nothing threw while preparing: the document changes only now.
+  pyramid_ = std::move(prepared.pyramid);
+  inputMax_ = prepared.inputMax;
+  inputSpec_ = prepared.spec;
   picked_ = -1;
   selection_ = {};
   light_ = std::clamp(light_, 0, sampling().lightCount() - 1);
@@ -119,6 +133,11 @@ void StudioDocument::openProject(const QString& path) {
   Project p = loadProject(path.toStdString());
   if (!hasInput() || inputSpec_.toStdString() != p.input)
     openInput(QString::fromStdString(p.input), /*keepProject=*/false);
+  adoptProject(path, std::move(p));
+}
+
+void StudioDocument::adoptProject(const QString& path, Project p) {
+  requireIdle("open");
   if (store().width() != p.width || store().height() != p.height)
     throw InputError(path.toStdString() + ": fitted at " + std::to_string(p.width) + "x" +
                      std::to_string(p.height) + ", its input " + p.input + " is " +
@@ -129,9 +148,11 @@ void StudioDocument::openProject(const QString& path) {
   undo_.setClean();
   setModified(false);
   emit projectChanged();
+  if (project_->studio.contains("view")) applyViewState(project_->studio["view"]);
 }
 
 void StudioDocument::saveProject(const QString& path) {
+  project_->studio["view"] = viewState();
   lobe::saveProject(path.toStdString(), *project_);
   projectPath_ = path;
   undo_.setClean();

@@ -35,6 +35,10 @@ Project assembleProject(const HierarchicalFitter& fitter, const HierarchyState& 
   project.width = top.width();
   project.height = top.height();
   project.params = state.params.back();
+  // E_err per finest texel as the fit left it (Eq. 10): lobe-studio's error map.
+  if (state.errors.size() == state.params.size() &&
+      state.errors.back().size() == std::size_t(top.texelCount()))
+    project.errorMap = state.errors.back();
   for (std::size_t i = 0; i + 1 < state.params.size(); ++i)
     project.levels.push_back(
         {fitter.store(int(i)).width(), fitter.store(int(i)).height(), state.params[i]});

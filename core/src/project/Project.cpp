@@ -38,6 +38,9 @@ void saveProject(const std::string& path, const Project& p) {
   c.blocks.emplace_back("params", p.params);
   j["report"] = p.report;
   j["history"] = p.history;
+  // Optional, so projects without them stay byte-compatible with older readers.
+  if (!p.studio.empty()) j["studio"] = p.studio;
+  if (!p.errorMap.empty()) c.blocks.emplace_back("error_map", p.errorMap);
   writeContainer(path, c);
 }
 
@@ -54,6 +57,7 @@ void readSettings(const nlohmann::json& j, Project& p) {
   p.report = j.value("report", nlohmann::json::object());
   p.hierarchy = j.value("hierarchy", nlohmann::json::object());
   p.history = j.value("history", nlohmann::json::array());
+  p.studio = j.value("studio", nlohmann::json::object());
 }
 
 void checkCount(const std::string& path, const char* what, std::size_t got, int w, int h,
@@ -93,6 +97,12 @@ Project loadProject(const std::string& path) {
     if (!params) throw InputError(path + ": the parameters are missing");
     p.params = *params;
     checkCount(path, "the finest level", p.params.size(), p.width, p.height, p.settings.layout());
+    if (const auto* errors = c.block("error_map")) {
+      if (errors->size() != std::size_t(p.width) * std::size_t(p.height))
+        throw InputError(path + ": the error map holds " + std::to_string(errors->size()) +
+                         " values, expected " + std::to_string(p.width * p.height));
+      p.errorMap = *errors;
+    }
     return p;
   }
   std::ifstream in(path, std::ios::binary);

@@ -8,6 +8,7 @@
 #include <QLabel>
 #include <QMouseEvent>
 #include <QPainter>
+#include <QPainterPath>
 #include <QPushButton>
 #include <QSlider>
 #include <QStyledItemDelegate>
@@ -42,6 +43,15 @@ Eigen::Vector3d unitCentre(const ParameterLayout& L, const double* x, int j, int
   const double len = v.norm();
   // A zero centre (never produced by the fitter) reads as the pole.
   return len > 0 ? Eigen::Vector3d(v / len) : Eigen::Vector3d(0, 0, 1);
+}
+
+// Where a centre's handle is drawn: the centre itself, or for one below the
+// horizon the rim point above it, so that every handle is on the disc.
+Eigen::Vector3d handleDirection(const ParameterLayout& L, const double* x, int j, int n) {
+  const Eigen::Vector3d w = unitCentre(L, x, j, n);
+  if (w.z() >= 0.0) return w;
+  const Eigen::Vector3d rim(w.x(), w.y(), 0.0);
+  return rim.norm() > 0 ? Eigen::Vector3d(rim.normalized()) : Eigen::Vector3d(1, 0, 0);
 }
 
 // Display colour of mu_j: linear RGB clamped to [0, 1] and gamma-encoded (2.2).
@@ -96,10 +106,15 @@ class LobeEditor::Overlay : public HemisphereOverlay {
     const double scale = doc->inputMax() > 0 ? 1.0 / doc->inputMax() : 1.0;
     p.save();
     p.setRenderHint(QPainter::Antialiasing);
+    // Handles and labels stay on the disc (and a handle's width around it): a
+    // centre below the horizon is drawn hollow on the rim, where it points.
+    QPainterPath disc;
+    disc.addEllipse(m.centre(), m.radiusPx() + 8.0, m.radiusPx() + 8.0);
+    p.setClipPath(disc);
     for (int j = 0; j < L.J; ++j)
       for (int n = 0; n < L.Np; ++n) {
-        const Eigen::Vector3d w = unitCentre(L, x.data(), j, n);
-        const QPointF c = m.toPixel(w);
+        const bool below = unitCentre(L, x.data(), j, n).z() < 0.0;
+        const QPointF c = m.toPixel(handleDirection(L, x.data(), j, n));
         const bool current = j == e_->currentLobe();
         // The lobe's angular width: G = exp(lambda (cos d - 1)) ~ exp(-lambda d^2 / 2)
         // (Eq. 1), so one standard deviation is 1 / sqrt(lambda) radians.
@@ -112,12 +127,18 @@ class LobeEditor::Overlay : public HemisphereOverlay {
           p.setBrush(Qt::NoBrush);
           p.drawEllipse(c, r, r);
         }
-        p.setPen(QPen(current ? Qt::white : Qt::black, current ? 2.0 : 1.0));
-        p.setBrush(swatch(x.data() + L.mu(j, 0), scale));
+        p.setPen(QPen(current ? Qt::white
+                      : below ? QColor(255, 120, 120)
+                              : Qt::black,
+                      current ? 2.0 : 1.0, below ? Qt::DotLine : Qt::SolidLine));
+        p.setBrush(below ? QBrush(Qt::NoBrush) : QBrush(swatch(x.data() + L.mu(j, 0), scale)));
         const double r = current ? 6.0 : 4.5;
         p.drawEllipse(c, r, r);
         p.setPen(Qt::white);
-        p.drawText(c + QPointF(7, -5), QString("%1.%2").arg(j + 1).arg(n + 1));
+        // Labels point inwards, so that they stay on the disc near the rim.
+        const QPointF inward = m.centre() - c;
+        const QPointF at = c + QPointF(inward.x() >= 0 ? 7 : -28, inward.y() >= 0 ? 12 : -5);
+        p.drawText(at, QString("%1.%2").arg(j + 1).arg(n + 1) + (below ? "\u2193" : ""));
       }
     p.restore();
   }
@@ -173,7 +194,7 @@ class LobeEditor::Overlay : public HemisphereOverlay {
     j = n = -1;
     for (int a = 0; a < L.J; ++a)
       for (int b = 0; b < L.Np; ++b) {
-        const QPointF d = m.toPixel(unitCentre(L, x.data(), a, b)) - px;
+        const QPointF d = m.toPixel(handleDirection(L, x.data(), a, b)) - px;
         const double dist = std::hypot(d.x(), d.y());
         if (dist < best) {
           best = dist;
@@ -312,8 +333,11 @@ LobeEditor::ApplyMode LobeEditor::applyMode() const {
 
 int LobeEditor::shownTexel() const {
   if (!doc_->hasInput()) return -1;
-  if (doc_->pickedTexel() >= 0) return doc_->pickedTexel();
+  // The table shows a texel that the edits change: the picked one if it is in
+  // the selection, else the selection's first (top-left).
   const QVector<int> t = doc_->editTargets();
+  if (doc_->pickedTexel() >= 0 && (t.isEmpty() || t.contains(doc_->pickedTexel())))
+    return doc_->pickedTexel();
   return t.isEmpty() ? -1 : t.front();
 }
 
@@ -427,7 +451,10 @@ void LobeEditor::apply(const QVector<QPair<Field, double>>& edits, const QString
     }
     after.insert(after.end(), x.begin(), x.end());
   }
-  if (before == after) return;
+  if (before == after) {
+    refresh();  // a typed value that changed nothing shows the stored one again
+    return;
+  }
   doc_->undoStack()->push(
       new SetParamsCommand(doc_, targets, std::move(before), std::move(after), text, session));
   emit overlayChanged();
@@ -533,9 +560,12 @@ void LobeEditor::refresh() {
   texelLabel_->setText(tr("(%1, %2)").arg(t % W).arg(t / W));
   seLabel_->setText(QString("%1 %").arg(doc_->texelSeRatioPercent(t), 0, 'f', 4));
   const int targets = int(doc_->editTargets().size());
-  targetLabel_->setText(targets > 1 ? tr("Edits apply to the %1 selected texels, as %2")
+  targetLabel_->setText(targets > 1 ? tr("Edits apply to the %1 selected texels, as %2; the "
+                                         "table shows texel (%3, %4) of them")
                                           .arg(targets)
                                           .arg(applyMode_->currentText())
+                                          .arg(t % W)
+                                          .arg(t / W)
                                     : tr("Edits apply to this texel"));
   if (haveSliderField_) {
     const Field f = sliderField_;

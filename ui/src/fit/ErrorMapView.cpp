@@ -45,8 +45,11 @@ ErrorMapView::ErrorMapView(StudioDocument* document, QWidget* parent)
   connect(doc_, &StudioDocument::parametersChanged, this, &ErrorMapView::texelsEdited);
   // A project that is not the running fit's (undo of "Fit", an opened file)
   // makes the map stale: it stays visible, marked, until the next fit.
+  // A project that keeps its own map (Project::errorMap: a saved fit, or the
+  // fit that undo or redo brings back) shows that one.
   connect(doc_, &StudioDocument::projectChanged, this, [this] {
     if (controller_ && controller_->isRunning()) return;
+    if (showProjectMap()) return;
     if (!errors_.isEmpty()) stale_ = true;
     update();
   });
@@ -61,7 +64,21 @@ ErrorMapView::ErrorMapView(StudioDocument* document, QWidget* parent)
 void ErrorMapView::setController(FitController* controller) {
   if (controller_) disconnect(controller_, nullptr, this, nullptr);
   controller_ = controller;
-  if (controller) connect(controller, &FitController::levelErrors, this, &ErrorMapView::setErrors);
+  if (!controller) return;
+  connect(controller, &FitController::levelErrors, this, &ErrorMapView::setErrors);
+  // The finished fit's project keeps its map, so a saved project shows it again.
+  connect(controller, &FitController::finished, this, [this] {
+    if (showsFinest() && !stale_) doc_->setErrorMap(errors_);
+  });
+  // A cancelled fit leaves the project as it was, and so its map.
+  connect(controller, &FitController::cancelled, this, [this] {
+    if (showProjectMap()) return;
+    errors_.clear();
+    level_ = -1;
+    w_ = h_ = 0;
+    stale_ = false;
+    rebuildImage();
+  });
 }
 
 void ErrorMapView::setErrors(int level, int width, int height, const QVector<float>& errors) {
@@ -72,6 +89,16 @@ void ErrorMapView::setErrors(int level, int width, int height, const QVector<flo
   h_ = height;
   errors_ = errors;
   rebuildImage();
+}
+
+bool ErrorMapView::showProjectMap() {
+  if (!doc_->hasProject()) return false;
+  const std::vector<double>& kept = doc_->project().errorMap;
+  if (kept.empty() || kept.size() != std::size_t(doc_->width()) * std::size_t(doc_->height()))
+    return false;
+  setErrors(doc_->pyramid().levelCount() - 1, doc_->width(), doc_->height(),
+            QVector<float>(kept.begin(), kept.end()));
+  return true;
 }
 
 bool ErrorMapView::showsFinest() const {
@@ -86,6 +113,7 @@ void ErrorMapView::texelsEdited(const QVector<int>& texels) {
     const std::vector<float> rho = doc_->rawAbrdf(t);
     errors_[t] = float(model::objective(L, x.data(), doc_->sampling(), rho.data(), nullptr));
   }
+  doc_->setErrorMap(errors_);
   rebuildImage();
 }
 

@@ -1,9 +1,12 @@
 #include "lobe/ui/fit/FitPanel.h"
 
+#include <QAction>
 #include <QCheckBox>
 #include <QComboBox>
 #include <QDoubleValidator>
+#include <QFileInfo>
 #include <QFormLayout>
+#include <QGridLayout>
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QLineEdit>
@@ -12,6 +15,7 @@
 #include <QSpinBox>
 #include <QThread>
 #include <QVBoxLayout>
+#include <algorithm>
 #include <cmath>
 
 #include "fit/FitChartView.h"
@@ -25,7 +29,28 @@ namespace {
 const char* const kBetaNames[5] = {"betaMu", "betaXi", "betaLambda", "betaLx", "betaAlpha"};
 const char* const kBetaLabels[5] = {"beta mu (16)", "beta xi (17)", "beta lambda (18)",
                                     "beta lx (19)", "beta alpha (20)"};
+// What each beta smooths, for its tooltip (the equation follows).
+const char* const kBetaTips[5] = {
+    "How strongly neighbouring texels' lobe colours mu are pulled together (Eq. 16)",
+    "How strongly neighbouring texels' lobe centres xi are pulled together (Eq. 17)",
+    "How strongly neighbouring texels' lobe bandwidths lambda are pulled together (Eq. 18)",
+    "How strongly the product lambda xi (a lobe's sharpness times its direction) is pulled "
+    "together across neighbours (Eq. 19)",
+    "How strongly neighbouring texels' parameterization alphas are pulled together (Eq. 20)"};
 }  // namespace
+
+double estimateSecondsLeft(const std::vector<double>& levelTexels, int level, double levelFraction,
+                           double elapsedSeconds) {
+  if (level < 0 || level >= int(levelTexels.size()) || elapsedSeconds <= 0.0) return -1.0;
+  double total = 0.0, done = 0.0;
+  for (int l = 0; l < int(levelTexels.size()); ++l) {
+    total += levelTexels[std::size_t(l)];
+    if (l < level) done += levelTexels[std::size_t(l)];
+  }
+  done += std::clamp(levelFraction, 0.0, 1.0) * levelTexels[std::size_t(level)];
+  if (done <= 0.0 || total <= 0.0) return -1.0;
+  return elapsedSeconds * (total - done) / done;
+}
 
 FitPanel::FitPanel(StudioDocument* document, QWidget* parent)
     : QWidget(parent), doc_(document), controller_(new FitController(document, this)) {
@@ -53,11 +78,14 @@ FitPanel::FitPanel(StudioDocument* document, QWidget* parent)
     v->setNotation(QDoubleValidator::ScientificNotation);
     v->setLocale(QLocale::c());
     beta_[i]->setValidator(v);
-    beta_[i]->setToolTip(tr("Smoothness weight of Eq. (15), relative to ||rho_t||"));
+    beta_[i]->setToolTip(tr(kBetaTips[i]) + tr("; relative to ||rho_t||, 0 turns it off"));
     form->addRow(tr(kBetaLabels[i]), beta_[i]);
   }
-  hierarchy_ = new QCheckBox(tr("hierarchical (off: every texel from its own guess)"));
+  hierarchy_ = new QCheckBox(tr("hierarchical"));
   hierarchy_->setObjectName("hierarchy");
+  hierarchy_->setToolTip(
+      tr("Fit a pyramid coarse to fine, each level starting from the coarser "
+         "one (section 5); off: every texel from its own guess"));
   form->addRow(QString(), hierarchy_);
   passes_ = new QSpinBox;
   passes_->setObjectName("passes");
@@ -89,8 +117,13 @@ FitPanel::FitPanel(StudioDocument* document, QWidget* parent)
   cancel_->setObjectName("cancel");
   clear_ = new QPushButton(tr("Clear old runs"));
   clear_->setObjectName("clearRuns");
-  auto* buttons = new QHBoxLayout;
-  for (QPushButton* b : {start_, pause_, resume_, cancel_, clear_}) buttons->addWidget(b);
+  // Two rows, so the panel fits a narrow dock.
+  auto* buttons = new QGridLayout;
+  buttons->addWidget(start_, 0, 0);
+  buttons->addWidget(pause_, 0, 1);
+  buttons->addWidget(resume_, 0, 2);
+  buttons->addWidget(cancel_, 1, 0);
+  buttons->addWidget(clear_, 1, 1, 1, 2);
 
   levelBar_ = new QProgressBar;
   levelBar_->setObjectName("levelProgress");
@@ -104,6 +137,11 @@ FitPanel::FitPanel(StudioDocument* document, QWidget* parent)
   texelBar_->setValue(0);
   stage_ = new QLabel;
   stage_->setObjectName("stage");
+  timeLeft_ = new QLabel;
+  timeLeft_->setObjectName("timeLeft");
+  timeLeft_->setToolTip(
+      tr("Estimated from the texel counts of the levels done and still to do, at the rate so "
+         "far; finer levels cost more per texel, so it tends to be low early on"));
   status_ = new QLabel;
   status_->setObjectName("status");
   status_->setWordWrap(true);
@@ -116,7 +154,9 @@ FitPanel::FitPanel(StudioDocument* document, QWidget* parent)
   layout->addWidget(levelBar_);
   layout->addWidget(texelBar_);
   layout->addWidget(stage_);
+  layout->addWidget(timeLeft_);
   layout->addWidget(chart_, 1);
+  layout->addWidget(chart_->legend());
   layout->addWidget(status_);
 
   setRequest(FitRequest{});
@@ -129,13 +169,27 @@ FitPanel::FitPanel(StudioDocument* document, QWidget* parent)
   });
   connect(resume_, &QPushButton::clicked, this, &FitPanel::resumeClicked);
   connect(cancel_, &QPushButton::clicked, controller_, &FitController::cancel);
+  // The same as menu actions with shortcuts (the main window puts them in Fit).
+  pauseAction_ = new QAction(tr("&Pause Fit"), this);
+  pauseAction_->setShortcut(QKeySequence(Qt::Key_F6));
+  resumeAction_ = new QAction(tr("&Resume Fit"), this);
+  resumeAction_->setShortcut(QKeySequence(Qt::Key_F7));
+  cancelAction_ = new QAction(tr("&Cancel Fit"), this);
+  cancelAction_->setShortcut(QKeySequence(Qt::SHIFT | Qt::Key_F5));
+  connect(pauseAction_, &QAction::triggered, pause_, &QPushButton::click);
+  connect(resumeAction_, &QAction::triggered, resume_, &QPushButton::click);
+  connect(cancelAction_, &QAction::triggered, cancel_, &QPushButton::click);
+  pause_->setToolTip(tr("Stop at the next step, keeping the state (F6)"));
+  resume_->setToolTip(tr("Continue a paused fit with the betas and passes shown (F7)"));
+  cancel_->setToolTip(tr("Stop and discard the run; the project stays as it was (Shift+F5)"));
+  start_->setToolTip(tr("Fit the open input with these settings (F5)"));
+  clear_->setToolTip(tr("Remove every finished run from the chart"));
   connect(clear_, &QPushButton::clicked, this, [this] {
     chart_->clearFinished(controller_->isRunning() ? controller_->runIndex() : -1);
   });
   connect(controller_, &FitController::started, this, [this](int run, const QString& label) {
     chart_->beginRun(run, label);
-    levelBar_->setValue(0);
-    texelBar_->setValue(0);
+    resetProgress();
     status_->setText(tr("Fitting %1").arg(label));
   });
   connect(controller_, &FitController::progress, this, &FitPanel::onProgress);
@@ -147,16 +201,20 @@ FitPanel::FitPanel(StudioDocument* document, QWidget* parent)
   connect(controller_, &FitController::runningChanged, this, &FitPanel::updateButtons);
   connect(controller_, &FitController::message, status_, &QLabel::setText);
   connect(controller_, &FitController::failed, status_, &QLabel::setText);
-  connect(controller_, &FitController::cancelled, this,
-          [this] { status_->setText(tr("Cancelled; the project is unchanged")); });
+  connect(controller_, &FitController::cancelled, this, [this] {
+    resetProgress();
+    status_->setText(tr("Cancelled; the project is unchanged"));
+  });
   connect(controller_, &FitController::finished, this, [this](double se, double seconds) {
     levelBar_->setValue(levelBar_->maximum());
     texelBar_->setValue(texelBar_->maximum());
+    timeLeft_->clear();
     status_->setText(tr("Done: SE ratio %1 % in %2 s (undo: Edit > Undo \"Fit\")")
                          .arg(se, 0, 'f', 4)
                          .arg(seconds, 0, 'f', 1));
   });
   connect(doc_, &StudioDocument::inputChanged, this, &FitPanel::updateButtons);
+  connect(doc_, &StudioDocument::projectChanged, this, &FitPanel::showOpenedProject);
   connect(doc_, &StudioDocument::busyChanged, this, &FitPanel::updateButtons);
   updateButtons();
 }
@@ -239,7 +297,47 @@ void FitPanel::onProgress(const FitProgress& p) {
                       .arg(p.stage)
                       .arg(p.seRatioPercent, 0, 'f', 4)
                       .arg(p.seconds, 0, 'f', 1));
-  if (!controller_->isRefining()) chart_->addPoint(p.run, p.seconds, p.seRatioPercent);
+  if (controller_->isRefining()) return;
+  chart_->addPoint(p.run, p.seconds, p.seRatioPercent, p.level, p.level == p.levelCount - 1);
+  // The fit's levels are the pyramid's finest p.levelCount, coarsest first.
+  std::vector<double> texels;
+  const Pyramid& pyramid = doc_->pyramid();
+  for (int l = std::max(0, pyramid.levelCount() - p.levelCount); l < pyramid.levelCount(); ++l)
+    texels.push_back(double(pyramid.level(l).width()) * pyramid.level(l).height());
+  const double fraction = p.texelsTotal > 0 ? double(p.texelsDone) / p.texelsTotal : 0.0;
+  const double left = estimateSecondsLeft(texels, p.level, fraction, p.seconds);
+  timeLeft_->setText(left < 0 ? tr("Time left: estimating\u2026")
+                              : tr("Time left: about %1 s (from the level sizes)")
+                                    .arg(QString::number(left, 'f', left < 10 ? 1 : 0)));
+}
+
+void FitPanel::resetProgress() {
+  levelBar_->setRange(0, 1);
+  levelBar_->setValue(0);
+  texelBar_->setRange(0, 1);
+  texelBar_->setValue(0);
+  stage_->clear();
+  timeLeft_->clear();
+}
+
+// A project opened from a file brings its fit's trace (the report's "trace")
+// and SE ratio back into the panel.
+void FitPanel::showOpenedProject() {
+  if (controller_->isRunning() || !doc_->hasProject()) return;
+  const QString path = doc_->projectPath();
+  if (path.isEmpty() || path == tracedPath_) return;
+  tracedPath_ = path;
+  const Project& p = doc_->project();
+  const QString label = tr("saved: J=%1 Np=%2 %3")
+                            .arg(p.settings.lobes)
+                            .arg(p.settings.variates)
+                            .arg(QString::fromStdString(toString(p.settings.parameterization)));
+  if (p.report.contains("trace")) chart_->addTrace(++savedRuns_, label, p.report["trace"]);
+  if (p.report.contains("se_ratio_percent"))
+    status_->setText(tr("Opened %1: SE ratio %2 %, fitted in %3 s")
+                         .arg(QFileInfo(path).fileName())
+                         .arg(p.report.value("se_ratio_percent", 0.0), 0, 'f', 4)
+                         .arg(p.report.value("fit_seconds", 0.0), 0, 'f', 1));
 }
 
 void FitPanel::updateButtons() {
@@ -250,6 +348,9 @@ void FitPanel::updateButtons() {
   pause_->setEnabled(fitting && !paused);
   resume_->setEnabled(fitting && paused);
   cancel_->setEnabled(running);
+  pauseAction_->setEnabled(pause_->isEnabled());
+  resumeAction_->setEnabled(resume_->isEnabled());
+  cancelAction_->setEnabled(cancel_->isEnabled());
   // The model's shape is fixed for a run; the betas and passes can change while paused.
   for (QWidget* w : {static_cast<QWidget*>(lobes_), static_cast<QWidget*>(variates_),
                      static_cast<QWidget*>(param_), static_cast<QWidget*>(hierarchy_),

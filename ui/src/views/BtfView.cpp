@@ -7,6 +7,7 @@
 #include <QMouseEvent>
 #include <QPainter>
 #include <QSlider>
+#include <QToolBar>
 #include <QToolButton>
 #include <QVBoxLayout>
 #include <QWheelEvent>
@@ -57,6 +58,11 @@ QToolButton* modeButton(const QString& text, const QString& tip, QWidget* parent
   b->setCheckable(true);
   b->setAutoRaise(false);
   b->setToolButtonStyle(Qt::ToolButtonTextOnly);
+  // The checked mode in the highlight colour: Fusion's dark sunken look alone
+  // is hard to tell from the others.
+  b->setStyleSheet(
+      "QToolButton { padding: 2px 8px; border: 1px solid #505055; border-radius: 3px; }"
+      "QToolButton:checked { background-color: #2a82da; color: white; border-color: #7ab8f0; }");
   return b;
 }
 
@@ -112,39 +118,52 @@ BtfView::BtfView(StudioDocument* document, QWidget* parent) : QWidget(parent), d
   one->setText(tr("1:1"));
   one->setToolTip(tr("One screen pixel per texel"));
   zoomLabel_ = new QLabel(this);
-  zoomLabel_->setMinimumWidth(56);
+  zoomLabel_->setObjectName("zoom");
+  // As wide as its widest text ("10000 %"), so a zoom change never moves the buttons.
+  zoomLabel_->setFixedWidth(zoomLabel_->fontMetrics().horizontalAdvance("10000.0 %") + 6);
+  zoomLabel_->setAlignment(Qt::AlignRight | Qt::AlignVCenter);
 
-  auto* bar = new QHBoxLayout;
-  bar->setSpacing(4);
+  // A tool bar, not a row of widgets: on a narrow window what does not fit
+  // moves into its extension menu instead of widening the window.
+  auto* bar = new QToolBar(this);
+  bar->setObjectName("btfToolBar");
+  bar->setIconSize(QSize(16, 16));
   bar->addWidget(raw);
   bar->addWidget(fitted);
   bar->addWidget(diff);
   bar->addWidget(gain_);
-  bar->addSpacing(10);
-  bar->addWidget(new QLabel(tr("Exposure"), this));
+  bar->addSeparator();
+  bar->addWidget(new QLabel(tr("Exposure "), this));
   bar->addWidget(exposureSlider_);
   bar->addWidget(exposure_);
   bar->addWidget(gamma_);
-  bar->addStretch(1);
+  bar->addSeparator();
   bar->addWidget(zoomLabel_);
   bar->addWidget(fit);
   bar->addWidget(one);
 
   pairLabel_ = new QLabel(this);
+  pairLabel_->setObjectName("pairLabel");
   pairLabel_->setWordWrap(true);
   pairLabel_->setAlignment(Qt::AlignHCenter | Qt::AlignTop);
-  auto* side = new QVBoxLayout;
+  // The side column has a fixed width: a longer pair text wraps instead of
+  // shifting the pickers and resizing the canvas (and with it the zoom).
+  auto* sideWidget = new QWidget(this);
+  sideWidget->setObjectName("pairColumn");
+  sideWidget->setFixedWidth(lightPicker_->sizeHint().width() + 8);
+  auto* side = new QVBoxLayout(sideWidget);
+  side->setContentsMargins(0, 0, 0, 0);
   side->addWidget(lightPicker_);
   side->addWidget(viewPicker_);
   side->addWidget(pairLabel_);
   side->addStretch(1);
 
   auto* body = new QHBoxLayout;
-  body->addLayout(side);
+  body->addWidget(sideWidget);
   body->addWidget(canvas_, 1);
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(4, 4, 4, 4);
-  layout->addLayout(bar);
+  layout->addWidget(bar);
   layout->addLayout(body, 1);
 
   connect(modes_, &QButtonGroup::idClicked, this,

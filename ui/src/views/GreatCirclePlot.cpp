@@ -9,6 +9,7 @@
 
 #include "lobe/model/SrbfReference.h"
 #include "lobe/ui/StudioDocument.h"
+#include "lobe/ui/views/HatText.h"
 
 namespace lobe::ui {
 namespace {
@@ -112,11 +113,21 @@ void GreatCirclePlot::paintEvent(QPaintEvent*) {
   p.setRenderHint(QPainter::Antialiasing, true);
   p.fillRect(rect(), palette().color(QPalette::Base));
   const QColor text = palette().color(QPalette::Text);
-  const QRectF plot(58, 24, width() - 58 - 12, height() - 24 - 40);
-  p.setPen(text);
   const QString varied = role_ == HemisphereRole::Light ? tr("light") : tr("view");
-  p.drawText(QRectF(8, 2, width() - 16, 20), Qt::AlignLeft | Qt::AlignVCenter,
-             tr("Great circle through \u03c9\u1d62 and \u03c9\u2092, %1 moving").arg(varied));
+  const QString title =
+      tr("Great circle through \u03c9\u1d62 and \u03c9\u2092, %1 moving").arg(varied);
+  const bool fitted = document_->hasProject();
+  const QString legend =
+      (fitted ? tr("lines: fitted \u03c1\u0302 (R, G, B)   dots: measured \u03c1 within %1\u00b0")
+              : tr("dots: measured \u03c1 within %1\u00b0 (no fitted project)"))
+          .arg(kToleranceDeg);
+  // The legend beside the title where both fit, else on a line of its own.
+  const QFontMetricsF fm(p.font());
+  const bool twoRows = fm.horizontalAdvance(title) + hatTextWidth(fm, legend) + 32 > width();
+  const double top = twoRows ? 42 : 24;
+  const QRectF plot(58, top, width() - 58 - 12, height() - top - 40);
+  p.setPen(text);
+  p.drawText(QRectF(8, 2, width() - 16, 20), Qt::AlignLeft | Qt::AlignVCenter, title);
   const int texel = document_->pickedTexel();
   if (!document_->hasInput() || texel < 0 || plot.width() < 40 || plot.height() < 30) {
     p.setPen(QColor(160, 160, 160));
@@ -124,7 +135,6 @@ void GreatCirclePlot::paintEvent(QPaintEvent*) {
     return;
   }
   const std::vector<Sample> samples = measuredSamples();
-  const bool fitted = document_->hasProject();
   constexpr int kCurvePoints = 181;
   std::vector<Eigen::Vector3d> curve;
   if (fitted)
@@ -206,11 +216,8 @@ void GreatCirclePlot::paintEvent(QPaintEvent*) {
   p.setClipping(false);
   // Legend.
   p.setPen(text);
-  const QString legend =
-      fitted ? tr("lines: fitted \u03c1\u0302 (R, G, B)   dots: measured \u03c1 within %1\u00b0")
-             : tr("dots: measured \u03c1 within %1\u00b0 (no fitted project)");
-  p.drawText(QRectF(plot.left(), 2, plot.width(), 20), Qt::AlignRight | Qt::AlignVCenter,
-             legend.arg(kToleranceDeg));
+  drawTextWithHats(p, QRectF(plot.left(), twoRows ? 20 : 2, plot.width(), 20), legend,
+                   /*alignRight=*/true);
 }
 
 }  // namespace lobe::ui

@@ -9,6 +9,7 @@
 
 #include "lobe/model/SrbfReference.h"
 #include "lobe/ui/StudioDocument.h"
+#include "lobe/ui/views/HatText.h"
 #include "lobe/ui/views/ToneMap.h"
 
 namespace lobe::ui {
@@ -238,7 +239,7 @@ void HemisphereView::paintEvent(QPaintEvent*) {
   QPainter p(this);
   p.fillRect(rect(), palette().color(QPalette::Base));
   p.setPen(palette().color(QPalette::Text));
-  p.drawText(QRect(4, 2, width() - 8, kCaptionPx - 2), Qt::AlignLeft | Qt::AlignVCenter, caption());
+  drawTextWithHats(p, QRectF(4, 2, width() - 8, kCaptionPx - 2), caption());
   const HemisphereMapping m = mapping();
   p.setRenderHint(QPainter::Antialiasing, true);
   p.setPen(Qt::NoPen);

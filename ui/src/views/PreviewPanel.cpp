@@ -6,6 +6,7 @@
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QSpinBox>
+#include <QToolBar>
 #include <QToolButton>
 #include <QVBoxLayout>
 
@@ -59,18 +60,14 @@ PreviewPanel::PreviewPanel(StudioDocument* document, QWidget* parent) : QWidget(
   auto* reset = new QToolButton(this);
   reset->setText(tr("Reset view"));
 
-  auto* bar = new QHBoxLayout;
-  bar->setSpacing(4);
-  bar->addWidget(mesh);
-  bar->addWidget(mode);
-  bar->addWidget(raw);
-  bar->addWidget(lights);
-  bar->addWidget(tiling);
-  bar->addStretch(1);
-  bar->addWidget(reset);
+  // A tool bar: on a narrow dock what does not fit goes into its extension menu.
+  auto* bar = new QToolBar(this);
+  bar->setObjectName("previewToolBar");
+  for (QWidget* w : std::initializer_list<QWidget*>{mesh, mode, raw, lights, tiling, reset})
+    bar->addWidget(w);
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(4, 4, 4, 4);
-  layout->addLayout(bar);
+  layout->addWidget(bar);
   layout->addWidget(view_, 1);
 
   connect(mesh, &QComboBox::currentIndexChanged, this,

@@ -83,6 +83,7 @@ PreviewView::PreviewView(StudioDocument* document, QWidget* parent)
     update();
   });
   connect(document_, &StudioDocument::displayChanged, this, [this] { update(); });
+  connect(document_, &StudioDocument::cameraRestored, this, &PreviewView::loadCamera);
 }
 
 PreviewView::~PreviewView() {
@@ -147,6 +148,24 @@ void PreviewView::resetCamera() {
       camera_ = gpu::Camera::orbit({0, 0, 0}, 3.2f, 0.0f, 8.0f);
       break;
   }
+  storeCamera();
+  update();
+}
+
+// The camera travels with the project (StudioDocument::cameraState).
+void PreviewView::storeCamera() {
+  const gpu::Camera& c = camera_;
+  document_->setCameraState({c.eye.x(), c.eye.y(), c.eye.z(), c.target.x(), c.target.y(),
+                             c.target.z(), c.up.x(), c.up.y(), c.up.z(), c.fovYDeg});
+}
+
+void PreviewView::loadCamera() {
+  const std::vector<float>& v = document_->cameraState();
+  if (v.size() != 10) return;
+  camera_.eye = Eigen::Vector3f(v[0], v[1], v[2]);
+  camera_.target = Eigen::Vector3f(v[3], v[4], v[5]);
+  camera_.up = Eigen::Vector3f(v[6], v[7], v[8]);
+  camera_.fovYDeg = v[9];
   update();
 }
 
@@ -458,6 +477,7 @@ void PreviewView::mouseMoveEvent(QMouseEvent* e) {
                            .arg(lights_[std::size_t(draggedLight_)].azimuthDeg, 0, 'f', 1));
   } else {
     camera_.orbitBy(float(-d.x() * 0.4), float(d.y() * 0.4));
+    storeCamera();
     update();
   }
 }
@@ -470,6 +490,7 @@ void PreviewView::mouseReleaseEvent(QMouseEvent*) {
 void PreviewView::wheelEvent(QWheelEvent* e) {
   const double steps = e->angleDelta().y() / 120.0;
   camera_.dolly(float(std::pow(0.9, steps)));
+  storeCamera();
   update();
   e->accept();
 }

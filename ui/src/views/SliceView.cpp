@@ -31,8 +31,11 @@ SliceView::SliceView(StudioDocument* document, QWidget* parent)
   top->addSpacing(12);
   top->addWidget(seRatio_);
   top->addStretch(1);
-  top->addWidget(voronoi_);
-  top->addWidget(plotRole_);
+  // The switches on a second row: the dock may be narrow (docs/GUI.md).
+  auto* switches = new QHBoxLayout;
+  switches->addWidget(voronoi_);
+  switches->addWidget(plotRole_);
+  switches->addStretch(1);
 
   auto* grid = new QGridLayout;
   grid->setSpacing(4);
@@ -63,6 +66,7 @@ SliceView::SliceView(StudioDocument* document, QWidget* parent)
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(4, 4, 4, 4);
   layout->addLayout(top);
+  layout->addLayout(switches);
   layout->addWidget(split, 1);
 
   connect(voronoi_, &QCheckBox::toggled, this, &SliceView::setVoronoi);

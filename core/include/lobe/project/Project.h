@@ -31,6 +31,11 @@ struct Project {
   std::vector<ProjectLevel> levels;  // coarser levels, coarsest first (empty: single level)
   nlohmann::json report;             // the report of the fit that produced it
   nlohmann::json history = nlohmann::json::array();  // edits (the GUI's undo history)
+  // lobe-studio's results and view (docs/FORMATS.md, "studio"): the fit chart's
+  // trace and the view state. Empty in what `lobe fit` and older versions write.
+  nlohmann::json studio = nlohmann::json::object();
+  // E_err (Eq. 10) per finest-level texel as the last fit left it; empty: none.
+  std::vector<double> errorMap;
 };
 
 void saveProject(const std::string& path, const Project& project);  // throws WorkError

@@ -11,12 +11,16 @@
 #include <QMessageBox>
 #include <QStringList>
 #include <QTimer>
+#include <atomic>
 #include <functional>
+#include <memory>
+#include <thread>
 
 class QAction;
 class QDockWidget;
 class QLabel;
 class QMenu;
+class QProgressBar;
 
 namespace lobe::ui {
 
@@ -47,6 +51,8 @@ class MainWindow : public QMainWindow {
   QDockWidget* addPanel(const QString& id, const QString& title, QWidget* widget,
                         Qt::DockWidgetArea area);
   QDockWidget* panel(const QString& id) const;
+  // The widget a panel shows (each dock holds it in a scroll area).
+  QWidget* panelContent(const QString& id) const;
   // Adds an action to a top-level menu ("&File", "&Edit", "&Fit", "&View", "&Help").
   QMenu* menuNamed(const QString& title);
 
@@ -54,6 +60,12 @@ class MainWindow : public QMainWindow {
   // @MATERIAL[:SIZE], an image folder, .btf, .lbtf). On failure shows a dialog
   // naming the path and the problem and returns false; nothing throws.
   bool openPath(const QString& path);
+  // openPath without blocking the window: the project file and the input
+  // (generating a sample, building its store and pyramid) are read on a worker
+  // thread while the status bar shows the progress; openFinished follows on
+  // the GUI thread. What lobe-studio PATH uses at start.
+  void openPathInBackground(const QString& path);
+  bool isOpening() const { return opening_; }
   // Save (asks for a path when the project has none) and Save As; false when
   // cancelled or failed (a dialog then says why).
   bool save();
@@ -90,10 +102,23 @@ class MainWindow : public QMainWindow {
   // The dock layout and window geometry in QSettings ("layout/state", "layout/geometry").
   void saveLayout();
   bool restoreLayout();
+  // The default arrangement for the screen the window is on (View > Reset
+  // Layout): the window at 94 % of the available area (at most 1680 x 1050),
+  // centred; on a wide screen two dock columns with the fit panel over the error
+  // map and the slices over the preview, on a medium one two columns of tabs, on
+  // a narrow one a single column of tabs.
   void resetLayout();
+  enum class ScreenClass { Wide, Medium, Narrow };
+  static ScreenClass screenClass(const QSize& available);
+  ScreenClass currentScreenClass() const { return screenClass_; }
 
  protected:
   void closeEvent(QCloseEvent* e) override;
+ signals:
+  void openFinished(bool ok);
+
+ protected:
+  void showEvent(QShowEvent* e) override;
   void dragEnterEvent(QDragEnterEvent* e) override;
   void dropEvent(QDropEvent* e) override;
 
@@ -110,6 +135,9 @@ class MainWindow : public QMainWindow {
   void openFolderDialog();
   bool saveAsDialog();
   void about();
+  void showShortcuts();
+  void arrangeForScreen();
+  void arrangeDocks();
 
   StudioDocument* document_;
   BtfView* btfView_ = nullptr;
@@ -123,9 +151,17 @@ class MainWindow : public QMainWindow {
   QAction* exportAction_ = nullptr;
   QAction* fitAction_ = nullptr;
   QString lastError_;
-  QByteArray defaultState_;
   QTimer autosave_;
   int autosaveSeconds_ = 0;
+  ScreenClass screenClass_ = ScreenClass::Wide;
+  bool shown_ = false, layoutRestored_ = false;
+  // The background open (MainWindowOpen.cpp).
+  struct BackgroundOpen;
+  void finishBackgroundOpen(const QString& path, const std::shared_ptr<BackgroundOpen>& result);
+  bool opening_ = false;
+  QProgressBar* openProgress_ = nullptr;
+  std::shared_ptr<std::atomic<bool>> openCancel_;
+  std::thread openThread_;
   SavePrompt savePrompt_;
   RecoveryPrompt recoveryPrompt_;
 };

@@ -13,6 +13,7 @@
 #include <QString>
 #include <QUndoStack>
 #include <QVector>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -37,6 +38,17 @@ class StudioDocument : public QObject {
   // pyramid). Throws lobe::InputError("<spec>: <problem>"); on error the
   // document is unchanged. Clears the project unless keepProject.
   void openInput(const QString& spec, bool keepProject = false);
+  // openInput in two halves, for opening without blocking the window: the
+  // input read, its store and pyramid built (any thread; throws InputError;
+  // `progress` as StoreBuildOptions::progress), then installed (GUI thread).
+  struct PreparedInput {
+    QString spec;
+    std::shared_ptr<Pyramid> pyramid;
+    double inputMax = 0.0;
+  };
+  static PreparedInput prepareInput(const QString& spec,
+                                    std::function<bool(std::size_t, std::size_t)> progress = {});
+  void installInput(PreparedInput prepared, bool keepProject = false);
   bool hasInput() const { return pyramid_ != nullptr; }
   const QString& inputSpec() const { return inputSpec_; }
   const Pyramid& pyramid() const { return *pyramid_; }  // hasInput() only
@@ -71,6 +83,9 @@ class StudioDocument : public QObject {
   // ---- Files ------------------------------------------------------------------
   // Opens a project file and its input (project().input). Throws InputError.
   void openProject(const QString& path);
+  // The second half of openProject, after loadProject and installInput of
+  // its input (the background open of MainWindow::openPathInBackground).
+  void adoptProject(const QString& path, Project project);
   // Saves atomically (lobe::saveProject: temporary file, then rename). Throws.
   void saveProject(const QString& path);
   const QString& projectPath() const { return projectPath_; }
@@ -103,6 +118,21 @@ class StudioDocument : public QObject {
   void setGamma(double gamma);
   void setDifferenceGain(double gain);
 
+  // ---- The saved view (Project::studio["view"], docs/FORMATS.md) -----------
+  // The picked texel, selection, pair, display settings and the preview's
+  // camera: written into the project by saveProject, applied by openProject.
+  nlohmann::json viewState() const;
+  // Applies what fits the open input (an out-of-range texel or pair is
+  // skipped); emits the usual signals, and cameraRestored with a camera.
+  void applyViewState(const nlohmann::json& view);
+  // The preview's orbit camera as eye, target, up (xyz each) and the field of
+  // view: 10 numbers, empty until the preview reports one. No signal.
+  const std::vector<float>& cameraState() const { return camera_; }
+  void setCameraState(std::vector<float> eyeTargetUpFov) { camera_ = std::move(eyeTargetUpFov); }
+  // E_err per finest-level texel kept with the project (Project::errorMap);
+  // not an edit (no undo step, the modified flag stays).
+  void setErrorMap(const QVector<float>& errors);
+
   // ---- fit/edit ----
   // Replaces the project (nullopt: none) and keeps the undo history, for undo
   // commands (ui/fit's "Fit"): setProject and closeProject clear the stack,
@@ -123,12 +153,14 @@ class StudioDocument : public QObject {
   void displayChanged();
   void modifiedChanged(bool modified);
   void busyChanged(bool busy);
+  // applyViewState set cameraState() from a saved project.
+  void cameraRestored();
 
  private:
   void requireIdle(const char* what) const;
 
   QString inputSpec_;
-  std::unique_ptr<Pyramid> pyramid_;
+  std::shared_ptr<Pyramid> pyramid_;
   double inputMax_ = 0.0;
   std::optional<Project> project_;
   QString projectPath_;
@@ -140,6 +172,7 @@ class StudioDocument : public QObject {
   int light_ = 0, view_ = 0;
   DisplayMode mode_ = DisplayMode::Raw;
   double exposure_ = 0.0, gamma_ = 2.2, differenceGain_ = 4.0;
+  std::vector<float> camera_;
 };
 
 }  // namespace lobe::ui

@@ -48,6 +48,8 @@ class ErrorMapView : public QWidget {
   void texelsEdited(const QVector<int>& texels);
   QRect mapRect() const;
   bool showsFinest() const;
+  // Shows the project's saved map if it has one for this input.
+  bool showProjectMap();
 
   StudioDocument* doc_;
   QPointer<FitController> controller_;

@@ -92,6 +92,8 @@ class PreviewView : public QOpenGLWidget {
   void wheelEvent(QWheelEvent*) override;
 
  private:
+  void storeCamera();
+  void loadCamera();
   void releaseGl();
   void startMeasuredRead();
   void ensureResources();
