@@ -79,7 +79,6 @@ void startProbe(lobe::ui::MainWindow& window, const QString& target, QElapsedTim
   auto* first = new PaintWatch(clock);
   window.installEventFilter(first);
   first->setParent(&window);
-  auto firstPaint = std::make_shared<double>(-1.0);
   QObject::connect(
       &window, &lobe::ui::MainWindow::openFinished, &window, [&window, clock, first](bool ok) {
         const double ready = double(clock.nsecsElapsed()) * 1e-6;
@@ -91,7 +90,6 @@ void startProbe(lobe::ui::MainWindow& window, const QString& target, QElapsedTim
         measureSwitches(window, clock, first->seenMs(), ready);
       });
   QTimer::singleShot(0, &window, [&window, target] { window.openPathInBackground(target); });
-  (void)firstPaint;
 }
 
 }  // namespace lobe::studio

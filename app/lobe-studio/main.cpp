@@ -91,7 +91,10 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (!std::strcmp(argv[i], "--no-recovery")) recovery = false;
-    if (!std::strcmp(argv[i], "--probe")) probe = recovery = false;
+    if (!std::strcmp(argv[i], "--probe")) {
+      probe = true;
+      recovery = false;
+    }
   }
   if (!hasDisplay()) {
     std::fputs(

@@ -130,8 +130,9 @@ void FitPanelTest::startFitsWithoutStallingAndUndoes() {
   const int curves = int(chart->levelCurves(run).size());
   QVERIFY2(curves >= 2 && curves <= doc.pyramid().levelCount(),
            qPrintable(QString::number(curves)));
-  QCOMPARE(int(chart->levelStarts(run).size()), curves - 1);
-  QVERIFY(std::is_sorted(chart->levelStarts(run).begin(), chart->levelStarts(run).end()));
+  const QVector<double> starts = chart->levelStarts(run);
+  QCOMPARE(int(starts.size()), curves - 1);
+  QVERIFY(std::is_sorted(starts.begin(), starts.end()));
   const QList<QPointF> best = chart->bestSoFar(run)->points();
   QVERIFY(!best.isEmpty());
   for (int i = 1; i < best.size(); ++i) QVERIFY(best[i].y() <= best[i - 1].y());

@@ -118,6 +118,29 @@ class LayoutGlTest : public QObject {
  private slots:
   void initTestCase() { test::isolateSettings("LayoutGlTest"); }
 
+  // The check finds what it looks for: a button squeezed below its text, a
+  // label outside its parent, two overlapping siblings.
+  void theCheckFindsClippingAndOverlap() {
+    QWidget top;
+    top.resize(200, 100);
+    auto* button = new QPushButton("a button with a long text", &top);
+    button->setGeometry(0, 0, 40, 30);
+    auto* label = new QLabel("outside", &top);
+    label->setGeometry(150, 80, 100, 40);
+    auto* a = new QWidget(&top);
+    a->setGeometry(0, 40, 60, 30);
+    auto* b = new QWidget(&top);
+    b->setGeometry(50, 50, 60, 30);
+    top.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&top));
+    QStringList problems;
+    checkTree(&top, problems);
+    const QString all = problems.join('\n');
+    QVERIFY2(all.contains("QPushButton") && all.contains("below its minimum"), qPrintable(all));
+    QVERIFY2(all.contains("\"outside\"") && all.contains("cut by its parent"), qPrintable(all));
+    QVERIFY2(all.contains("overlaps"), qPrintable(all));
+  }
+
   void fitsTheScreenWithoutClippingOrOverlap() {
     const QString name = qEnvironmentVariable("LOBE_LAYOUT_NAME");
     const QString expectScreen = qEnvironmentVariable("LOBE_EXPECT_SCREEN");  // device pixels

@@ -12,15 +12,20 @@
 #include <QMimeData>
 #include <QPlainTextEdit>
 #include <QProcess>
+#include <QProgressBar>
 #include <QPushButton>
+#include <QSet>
 #include <QSignalSpy>
+#include <QTableWidget>
 #include <QTemporaryDir>
 #include <QTest>
+#include <QTimer>
 #include <QUrl>
 
 #include "UiTestUtil.h"
 #include "lobe/ui/MainWindow.h"
 #include "lobe/ui/StudioDocument.h"
+#include "lobe/ui/views/BtfView.h"
 
 using namespace lobe;
 using namespace lobe::ui;
@@ -157,6 +162,123 @@ class MainWindowTest : public QObject {
     const double e = w.document()->exposure();
     actionWithShortcut(&w, QKeySequence(Qt::Key_Plus))->trigger();
     QCOMPARE(w.document()->exposure(), e + 0.5);
+  }
+
+  // The small things of docs/GUI.md: the Fit menu's Pause, Resume and Cancel
+  // with their keys, the shortcuts page, the A/B flip, a tooltip per beta, the
+  // lobe table on a texel the edits change, a pair column that keeps its width.
+  void usabilityDetails() {
+    MainWindow w;
+    w.setAutosaveInterval(0);
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    QVERIFY(w.openPath("@default"));
+    StudioDocument* doc = w.document();
+    doc->setProject(test::randomProject(*doc, 8));
+    QMenu* fit = w.menuNamed("F&it");
+    const struct {
+      const char* text;
+      QKeySequence key;
+    } fitActions[] = {{"&Start Fit", QKeySequence(Qt::Key_F5)},
+                      {"&Pause Fit", QKeySequence(Qt::Key_F6)},
+                      {"&Resume Fit", QKeySequence(Qt::Key_F7)},
+                      {"&Cancel Fit", QKeySequence(Qt::SHIFT | Qt::Key_F5)}};
+    for (const auto& a : fitActions) {
+      QAction* found = nullptr;
+      for (QAction* x : fit->actions())
+        if (x->text() == a.text) found = x;
+      QVERIFY2(found, a.text);
+      QCOMPARE(found->shortcut(), a.key);
+    }
+    // Nothing runs: only Start is enabled.
+    QVERIFY(!actionWithShortcut(&w, QKeySequence(Qt::Key_F6))->isEnabled());
+    QVERIFY(!actionWithShortcut(&w, QKeySequence(Qt::SHIFT | Qt::Key_F5))->isEnabled());
+
+    // Help > Keyboard Shortcuts lists the menus' keys.
+    QAction* help = actionWithShortcut(&w, QKeySequence(QKeySequence::HelpContents));
+    QVERIFY(help);
+    help->trigger();
+    auto* table = w.findChild<QTableWidget*>("shortcutsTable");
+    QVERIFY(table);
+    QStringList keys;
+    for (int r = 0; r < table->rowCount(); ++r) keys << table->item(r, 0)->text();
+    for (const QKeySequence& k : {QKeySequence(Qt::Key_F5), QKeySequence(Qt::Key_F6),
+                                  QKeySequence(Qt::Key_A), QKeySequence("Ctrl+S")})
+      QVERIFY2(keys.contains(k.toString(QKeySequence::NativeText)), qPrintable(k.toString()));
+    table->window()->close();
+
+    // A flips between the measured and the fitted texture.
+    QAction* flip = actionWithShortcut(&w, QKeySequence(Qt::Key_A));
+    QVERIFY(flip);
+    doc->setDisplayMode(DisplayMode::Raw);
+    flip->trigger();
+    QCOMPARE(doc->displayMode(), DisplayMode::Fitted);
+    flip->trigger();
+    QCOMPARE(doc->displayMode(), DisplayMode::Raw);
+
+    // Five betas, five different tooltips.
+    QSet<QString> tips;
+    for (const char* name : {"betaMu", "betaXi", "betaLambda", "betaLx", "betaAlpha"}) {
+      auto* edit = w.findChild<QLineEdit*>(name);
+      QVERIFY2(edit, name);
+      tips.insert(edit->toolTip());
+    }
+    QCOMPARE(int(tips.size()), 5);
+
+    // A selection away from the picked texel: the table shows its first texel.
+    doc->setPickedTexel(0);
+    doc->setSelection(QRect(10, 12, 5, 5));
+    auto* texel = w.findChild<QLabel*>("texelLabel");
+    auto* target = w.findChild<QLabel*>("targetLabel");
+    QVERIFY(texel && target);
+    QCOMPARE(texel->text(), QString("(10, 12)"));
+    QVERIFY2(target->text().contains("25 selected") && target->text().contains("(10, 12)"),
+             qPrintable(target->text()));
+    doc->setSelection({});
+
+    // The pair column keeps its width whatever the pair's text.
+    auto* column = w.findChild<QWidget*>("pairColumn");
+    QVERIFY(column);
+    const int width = column->width();
+    const QRect canvas = w.btfView()->canvas()->geometry();
+    doc->setPair(doc->sampling().lightCount() - 1, doc->sampling().viewCount() - 1);
+    QCoreApplication::processEvents();
+    QCOMPARE(column->width(), width);
+    QCOMPARE(w.btfView()->canvas()->geometry(), canvas);
+    doc->setModified(false);
+  }
+
+  // lobe-studio PATH: the input is prepared on a worker thread while the
+  // window's event loop runs, with a progress bar in the status bar.
+  void opensInTheBackground() {
+    MainWindow w;
+    w.setAutosaveInterval(0);
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    QSignalSpy done(&w, &MainWindow::openFinished);
+    int ticks = 0;
+    QTimer timer;
+    connect(&timer, &QTimer::timeout, [&] { ++ticks; });
+    timer.start(5);
+    w.openPathInBackground("@default");
+    // The call returned before the input was in.
+    QVERIFY(w.isOpening());
+    QVERIFY(!w.document()->hasInput());
+    auto* bar = w.findChild<QProgressBar*>("openProgress");
+    QVERIFY(bar && bar->isVisible());
+    QVERIFY(done.wait(120000));
+    QCOMPARE(done.front().front().toBool(), true);
+    QVERIFY(ticks >= 1);
+    QVERIFY(w.document()->hasInput());
+    QCOMPARE(w.document()->inputSpec(), QString("@default"));
+    QVERIFY(w.document()->pickedTexel() >= 0);
+    QVERIFY(!bar->isVisible());
+    // A bad path: the error dialog names it, and openFinished says so.
+    w.openPathInBackground("@nosuchmaterial");
+    QVERIFY(done.wait(60000));
+    QCOMPARE(done.back().front().toBool(), false);
+    QVERIFY2(w.lastError().contains("@nosuchmaterial"), qPrintable(w.lastError()));
+    QCOMPARE(w.document()->inputSpec(), QString("@default"));
   }
 
   // File > Export runs `lobe export` on a worker thread and shows its report.

@@ -4,6 +4,7 @@
 #include <QPainter>
 #include <QPainterPath>
 #include <QWheelEvent>
+#include <array>
 #include <cmath>
 #include <numbers>
 
@@ -33,7 +34,15 @@ HemisphereView::HemisphereView(StudioDocument* document, HemisphereRole role, Co
     }
   });
   connect(document_, &StudioDocument::pairChanged, this, [this] { invalidate(); });
-  connect(document_, &StudioDocument::displayChanged, this, [this] { invalidate(); });
+  // The display mode is the BTF view's: only the tone curve and the gain
+  // change what a disc shows (a mode switch would redraw six discs for nothing).
+  connect(document_, &StudioDocument::displayChanged, this, [this] {
+    const std::array<double, 3> tone = {document_->exposure(), document_->gamma(),
+                                        document_->differenceGain()};
+    if (tone == shownTone_) return;
+    shownTone_ = tone;
+    invalidate();
+  });
   refreshTexel();
 }
 

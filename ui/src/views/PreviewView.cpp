@@ -82,7 +82,13 @@ PreviewView::PreviewView(StudioDocument* document, QWidget* parent)
     rawDirty_ = true;
     update();
   });
-  connect(document_, &StudioDocument::displayChanged, this, [this] { update(); });
+  // Only the tone curve changes the preview, not the BTF view's display mode.
+  connect(document_, &StudioDocument::displayChanged, this, [this] {
+    const std::pair<double, double> tone{document_->exposure(), document_->gamma()};
+    if (tone == shownTone_) return;
+    shownTone_ = tone;
+    update();
+  });
   connect(document_, &StudioDocument::cameraRestored, this, &PreviewView::loadCamera);
 }
 

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <QImage>
 #include <QWidget>
+#include <array>
 #include <vector>
 
 #include "lobe/btf/Sampling.h"
@@ -103,6 +104,7 @@ class HemisphereView : public QWidget {
   QSize cellSize_;
   QImage disc_;  // the content at widget size; null: rebuild
   bool dirty_ = true;
+  std::array<double, 3> shownTone_ = {0.0, 0.0, 0.0};  // exposure, gamma, gain drawn
 };
 
 }  // namespace lobe::ui

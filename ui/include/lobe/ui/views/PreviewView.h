@@ -16,6 +16,7 @@
 #include <QPointF>
 #include <QTimer>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "lobe/gpu/Camera.h"
@@ -133,6 +134,7 @@ class PreviewView : public QOpenGLWidget {
   QPointF lastPx_;
   int draggedLight_ = -1;  // -1: orbiting
   bool pressed_ = false;
+  std::pair<double, double> shownTone_{0.0, 0.0};  // exposure, gamma drawn
 };
 
 }  // namespace lobe::ui
