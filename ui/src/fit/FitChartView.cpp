@@ -84,7 +84,8 @@ QLineSeries* FitChartView::addSeries(const QPen& pen) {
 void FitChartView::beginRun(int run, const QString& label) {
   Run r;
   r.label = label;
-  r.colour = kRunColours[std::size_t(run - 1) % std::size(kRunColours)];
+  // By order of arrival, so that a saved trace and the runs after it differ.
+  r.colour = kRunColours[std::size_t(runs_.size()) % std::size(kRunColours)];
   QPen best(kBestColour, 1.5, Qt::DashLine);
   r.best = addSeries(best);
   r.best->setName(tr("run %1: best so far").arg(run));
