@@ -4,11 +4,13 @@
 #include <QPainter>
 #include <QPainterPath>
 #include <QWheelEvent>
+#include <array>
 #include <cmath>
 #include <numbers>
 
 #include "lobe/model/SrbfReference.h"
 #include "lobe/ui/StudioDocument.h"
+#include "lobe/ui/views/HatText.h"
 #include "lobe/ui/views/ToneMap.h"
 
 namespace lobe::ui {
@@ -32,7 +34,15 @@ HemisphereView::HemisphereView(StudioDocument* document, HemisphereRole role, Co
     }
   });
   connect(document_, &StudioDocument::pairChanged, this, [this] { invalidate(); });
-  connect(document_, &StudioDocument::displayChanged, this, [this] { invalidate(); });
+  // The display mode is the BTF view's: only the tone curve and the gain
+  // change what a disc shows (a mode switch would redraw six discs for nothing).
+  connect(document_, &StudioDocument::displayChanged, this, [this] {
+    const std::array<double, 3> tone = {document_->exposure(), document_->gamma(),
+                                        document_->differenceGain()};
+    if (tone == shownTone_) return;
+    shownTone_ = tone;
+    invalidate();
+  });
   refreshTexel();
 }
 
@@ -238,7 +248,7 @@ void HemisphereView::paintEvent(QPaintEvent*) {
   QPainter p(this);
   p.fillRect(rect(), palette().color(QPalette::Base));
   p.setPen(palette().color(QPalette::Text));
-  p.drawText(QRect(4, 2, width() - 8, kCaptionPx - 2), Qt::AlignLeft | Qt::AlignVCenter, caption());
+  drawTextWithHats(p, QRectF(4, 2, width() - 8, kCaptionPx - 2), caption());
   const HemisphereMapping m = mapping();
   p.setRenderHint(QPainter::Antialiasing, true);
   p.setPen(Qt::NoPen);
