@@ -64,6 +64,7 @@ class LobeEditorTest : public QObject {
   void selectionSameValuesAndSameDelta();
   void overlayDragsCentresAndWheelsBandwidths();
   void overlayOnAHemisphereView();
+  void saysWhetherTheFitIsEditable();
 };
 
 void LobeEditorTest::tableShowsTheTexel() {
@@ -292,6 +293,20 @@ void LobeEditorTest::overlayOnAHemisphereView() {
   QVERIFY((moved - m.toDirection(QPointF(to))).norm() < 1e-9);
   f.doc.undoStack()->undo();
   QVERIFY(f.doc.texelParams(5) == x0);
+}
+
+void LobeEditorTest::saysWhetherTheFitIsEditable() {
+  Fixture f;
+  LobeEditor editor(&f.doc);
+  editor.show();
+  auto* label = editor.findChild<QLabel*>("constraintLabel");
+  QVERIFY(label);
+  QVERIFY(label->text().startsWith("Unconstrained fit"));
+  Project p = test::handMadeProject(f.doc, kJ, kNp);
+  p.settings.editable = true;
+  f.doc.setProject(p);
+  f.doc.setPickedTexel(5);
+  QVERIFY(label->text().startsWith("Editable fit"));
 }
 
 QTEST_MAIN(LobeEditorTest)

@@ -234,6 +234,9 @@ LobeEditor::LobeEditor(StudioDocument* document, QWidget* parent)
   targetLabel_ = new QLabel;
   targetLabel_->setObjectName("targetLabel");
   targetLabel_->setWordWrap(true);
+  constraintLabel_ = new QLabel;
+  constraintLabel_->setObjectName("constraintLabel");
+  constraintLabel_->setWordWrap(true);
   applyMode_ = new QComboBox;
   applyMode_->setObjectName("applyMode");
   applyMode_->addItem(tr("the same values"));
@@ -269,6 +272,7 @@ LobeEditor::LobeEditor(StudioDocument* document, QWidget* parent)
   auto* layout = new QVBoxLayout(this);
   layout->addLayout(head);
   layout->addWidget(targetLabel_);
+  layout->addWidget(constraintLabel_);
   layout->addWidget(
       new QLabel(tr("Lobes: colour mu, centres xi (theta, phi in degrees), "
                     "bandwidths lambda")));
@@ -393,14 +397,14 @@ std::pair<double, double> LobeEditor::range(Field f) const {
     case Field::Mu: {
       // Section 7.2: |mu| <= b_max (scaled as the fitter scales it).
       const double b = s.muBoundScale * std::max(doc_->inputMax(), 1e-6);
-      return {-b, b};
+      return {s.muLower(b), b};
     }
     case Field::Theta:
-      return {0.0, 180.0};
+      return {0.0, s.editable ? 90.0 : 180.0};
     case Field::Phi:
       return {-180.0, 180.0};
     case Field::Lambda:
-      return {s.lambdaMin, s.lambdaMax};
+      return {s.lambdaLower(), s.lambdaMax};
     case Field::Alpha:
       return {-s.alphaBound, s.alphaBound};
   }
@@ -513,6 +517,7 @@ void LobeEditor::refresh() {
     texelLabel_->setText(doc_->hasProject() ? tr("pick a texel") : tr("no fitted project"));
     seLabel_->clear();
     targetLabel_->clear();
+    constraintLabel_->clear();
     updating_ = was;
     updateEnabled();
     emit overlayChanged();
@@ -559,6 +564,14 @@ void LobeEditor::refresh() {
   const int W = doc_->width();
   texelLabel_->setText(tr("(%1, %2)").arg(t % W).arg(t / W));
   seLabel_->setText(QString("%1 %").arg(doc_->texelSeRatioPercent(t), 0, 'f', 4));
+  constraintLabel_->setText(
+      doc_->project().settings.editable
+          ? tr("Editable fit: colours >= 0, bandwidths >= %1, centres above the horizon; "
+               "lobe 1 has the most energy")
+                .arg(FitSettings::kEditableLambdaFloor)
+          : tr("Unconstrained fit: lobes may cancel each other (negative colours) or grow away "
+               "from their centres (negative bandwidths), so one lobe's edit can move the texel "
+               "far; fit with \"editable lobes\" for lobes to edit one at a time"));
   const int targets = int(doc_->editTargets().size());
   targetLabel_->setText(targets > 1 ? tr("Edits apply to the %1 selected texels, as %2; the "
                                          "table shows texel (%3, %4) of them")

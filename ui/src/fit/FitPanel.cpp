@@ -87,6 +87,13 @@ FitPanel::FitPanel(StudioDocument* document, QWidget* parent)
       tr("Fit a pyramid coarse to fine, each level starting from the coarser "
          "one (section 5); off: every texel from its own guess"));
   form->addRow(QString(), hierarchy_);
+  editable_ = new QCheckBox(tr("editable lobes"));
+  editable_->setObjectName("editable");
+  editable_->setToolTip(
+      tr("Keep every lobe physical and readable: colours >= 0, bandwidths >= 0.1, "
+         "centres above the horizon, lobes ordered by energy; costs some SE ratio "
+         "(lobe fit --editable)"));
+  form->addRow(QString(), editable_);
   passes_ = new QSpinBox;
   passes_->setObjectName("passes");
   passes_->setRange(1, 100);
@@ -243,6 +250,7 @@ FitRequest FitPanel::request() const {
   r.settings.variates = variates_->value();
   r.settings.parameterization =
       parseParameterization(param_->currentData().toString().toStdString());
+  r.settings.editable = editable_->isChecked();
   r.hierarchy = hierarchyFromWidgets();
   r.backend = backend_->currentData().toString();
   r.threads = threads_->value();
@@ -257,6 +265,7 @@ void FitPanel::setRequest(const FitRequest& r) {
   for (int i = 0; i < 5; ++i)
     beta_[i]->setText(QLocale::c().toString(r.hierarchy.smoothness.beta[std::size_t(i)], 'g', 6));
   hierarchy_->setChecked(r.hierarchy.enabled);
+  editable_->setChecked(r.settings.editable);
   passes_->setValue(r.hierarchy.maxPasses);
   finestPasses_->setValue(r.hierarchy.finestPasses);
   backend_->setCurrentIndex(std::max(0, backend_->findData(r.backend)));
@@ -354,7 +363,8 @@ void FitPanel::updateButtons() {
   // The model's shape is fixed for a run; the betas and passes can change while paused.
   for (QWidget* w : {static_cast<QWidget*>(lobes_), static_cast<QWidget*>(variates_),
                      static_cast<QWidget*>(param_), static_cast<QWidget*>(hierarchy_),
-                     static_cast<QWidget*>(backend_), static_cast<QWidget*>(threads_)})
+                     static_cast<QWidget*>(editable_), static_cast<QWidget*>(backend_),
+                     static_cast<QWidget*>(threads_)})
     w->setEnabled(!running);
   for (QWidget* w : {static_cast<QWidget*>(passes_), static_cast<QWidget*>(finestPasses_)})
     w->setEnabled(!running || paused);

@@ -93,7 +93,7 @@ class LobeEditor : public QWidget {
   std::unique_ptr<Overlay> overlay_;
   QPointer<FitController> controller_;
   FitController* ownController_;
-  QLabel *texelLabel_, *seLabel_, *targetLabel_, *sliderLabel_;
+  QLabel *texelLabel_, *seLabel_, *targetLabel_, *sliderLabel_, *constraintLabel_;
   QComboBox* applyMode_;
   QTableWidget *lobes_, *alphas_;
   QSlider* slider_;

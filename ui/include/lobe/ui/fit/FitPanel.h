@@ -58,6 +58,7 @@ class FitPanel : public QWidget {
   QSpinBox *lobes_, *variates_, *passes_, *finestPasses_, *threads_;
   QComboBox *param_, *backend_;
   QCheckBox* hierarchy_;
+  QCheckBox* editable_;
   QLineEdit* beta_[5];
   QPushButton *start_, *pause_, *resume_, *cancel_, *clear_;
   QProgressBar *levelBar_, *texelBar_;
