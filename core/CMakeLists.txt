@@ -4,9 +4,11 @@ find_package(PkgConfig REQUIRED)
 # Cairo draws `lobe report`'s plots onto SVG and PNG (metrics/ErrorTimePlotDrawing.cpp).
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
-# The templates of an export's READMEs (resources/export/*.md.in), embedded at build time.
+# The templates of an export's READMEs (resources/export/*.md.in) and the engine import
+# scripts an export copies (resources/export/engines/), embedded at build time.
 set(LOBE_EXPORT_TEMPLATE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/resources/export)
-file(GLOB_RECURSE LOBE_EXPORT_TEMPLATES CONFIGURE_DEPENDS ${LOBE_EXPORT_TEMPLATE_DIR}/*.md.in)
+file(GLOB_RECURSE LOBE_EXPORT_TEMPLATES CONFIGURE_DEPENDS ${LOBE_EXPORT_TEMPLATE_DIR}/*.md.in
+     ${LOBE_EXPORT_TEMPLATE_DIR}/*.cs ${LOBE_EXPORT_TEMPLATE_DIR}/*.py ${LOBE_EXPORT_TEMPLATE_DIR}/*.gd)
 set(LOBE_EMBEDDED_TEMPLATES ${CMAKE_CURRENT_BINARY_DIR}/EmbeddedExportTemplates.cpp)
 add_custom_command(
   OUTPUT ${LOBE_EMBEDDED_TEMPLATES}

@@ -18,6 +18,7 @@ PACKAGES=(
   qt6-base-dev qt6-base-dev-tools qt6-charts-dev qt6-svg-dev libqt6opengl6-dev
   libvulkan-dev qt6-qpa-plugins xvfb xauth
   dpkg-dev desktop-file-utils appstream
+  glslang-tools spirv-tools mono-mcs python3
 )
 # lobe-studio: Qt 6.4 Widgets, OpenGLWidgets, Charts, Svg and Test (Qt6Gui's CMake
 # package looks for the Vulkan headers); its Qt Test tests that need GL run under
@@ -27,11 +28,20 @@ PACKAGES=(
 # their font.
 # OpenGL 4.3 through libepoxy and EGL: Mesa's llvmpipe (libgl1-mesa-dri) gives a
 # headless GL 4.5 core context on machines without a GPU, so the GPU tests run in CI.
+# The export tests (tests/io/ExportCompileTest.cpp) compile every generated shader:
+# glslang-tools (glslangValidator: GLSL 4.30, GLSL ES 3.00, Vulkan GLSL and, through
+# its HLSL front end, the HLSL, Unity and Unreal products), spirv-tools (spirv-val on
+# the SPIR-V it writes) and mono-mcs (the Unity import script, C#, against a stub of
+# the Unity API), python3 (py_compile of the Unreal import script).
+# packaging/install-test-deps.sh then adds Khronos' glTF-Validator
+# (npm) for the glTF test.
 # `install-deps.sh --packages P...` installs just those, the same way
-# (packaging/install-fuzz-deps.sh uses it).
+# (packaging/install-fuzz-deps.sh and install-test-deps.sh use it).
+TEST_DEPS=1
 if [ "${1:-}" = "--packages" ]; then
   shift
   PACKAGES=("$@")
+  TEST_DEPS=0
 fi
 
 SUDO=""
@@ -46,10 +56,11 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#PACKAGES[@]} packages already installed"
-  exit 0
+else
+  echo "install-deps: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" </dev/null
 fi
 
-echo "install-deps: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" </dev/null
+if [ "$TEST_DEPS" = 1 ]; then "$(dirname "$0")/install-test-deps.sh"; fi

@@ -21,6 +21,20 @@ endfunction()
 
 lobe_add_test_folder(core)
 lobe_add_test_folder(io)
+# The export tests check their products with real tools (docs/EXPORT.md, "Compiled
+# here"): packaging/install-deps.sh installs them. A tool not found here makes those
+# tests fail with its name, never skip.
+find_program(LOBE_GLSLANG_VALIDATOR glslangValidator)
+find_program(LOBE_SPIRV_VAL spirv-val)
+find_program(LOBE_MCS mcs)
+find_program(LOBE_NODE node)
+find_program(LOBE_PYTHON3 python3)
+set(LOBE_GLTF_VALIDATOR_DIR /usr/local/lib/lobe-test-deps/node_modules/gltf-validator
+    CACHE PATH "Khronos' glTF-Validator (npm gltf-validator), packaging/install-test-deps.sh")
+target_compile_definitions(lobe_tests_io PRIVATE
+  LOBE_GLSLANG_VALIDATOR="${LOBE_GLSLANG_VALIDATOR}" LOBE_SPIRV_VAL="${LOBE_SPIRV_VAL}"
+  LOBE_MCS="${LOBE_MCS}" LOBE_NODE="${LOBE_NODE}" LOBE_PYTHON3="${LOBE_PYTHON3}"
+  LOBE_GLTF_VALIDATOR_DIR="${LOBE_GLTF_VALIDATOR_DIR}")
 lobe_add_test_folder(numerics lobe::gpu_internals)
 # GPU tests run on llvmpipe in CI and never skip: no GL 4.3 context is a failure.
 lobe_add_test_folder(gpu lobe::gpu_internals)

@@ -1,5 +1,5 @@
 // `lobe render PROJECT (--light T,P --view T,P | --scene SCENE.json) -o IMAGE
-//   [--backend gl|cpu] [--mode filter|reconstruct|raw] [--level N] [--size WxH]
+//   [--backend gl|cpu] [--mode filter|reconstruct|raw|fallback] [--level N] [--size WxH]
 //   [--input INPUT]`
 //
 // A texture-space slice (rho for one light and view over the whole texture, the
@@ -44,6 +44,7 @@
 #include <vector>
 
 #include "lobe/btf/Sampling.h"
+#include "lobe/export/Exporter.h"
 #include "lobe/gpu/Camera.h"
 #include "lobe/gpu/GlContext.h"
 #include "lobe/gpu/MaterialRenderer.h"
@@ -279,6 +280,17 @@ int cmdRender(int argc, char** argv) {
   const std::string backend = a.get("--backend", "gl");
   if (backend != "gl" && backend != "cpu")
     throw InputError("render: --backend must be gl or cpu, got '" + backend + "'");
+  // The PBR fallback an export writes (docs/EXPORT.md): a CPU slice of the finest level.
+  if (a.has("--mode") && a.get("--mode") == "fallback") {
+    if (!slice) throw InputError("render: --mode fallback renders texture-space slices only");
+    const Direction l = parseDirection("--light", a.get("--light"), "render: ");
+    const Direction v = parseDirection("--view", a.get("--view"), "render: ");
+    exports::ExportOptions eo;
+    eo.input = a.get("--input", "");
+    const exports::PbrFallback f = exports::projectFallback(loadProject(projectPath), eo);
+    writeOutput(output, f.width, f.height, exports::fallbackSlice(f, l.w, v.w));
+    return 0;
+  }
   std::optional<RenderMode> modeFlag;
   if (a.has("--mode")) modeFlag = parseMode("render: --mode", a.get("--mode"));
   std::optional<std::pair<int, int>> sizeFlag;

@@ -10,6 +10,11 @@ void fragment() {
   ALBEDO = vec3(1.0, 1.0, 1.0);
   lobe_tangent = TANGENT;
   lobe_binormal = BINORMAL;
+  // GL's level of detail: log2 of the longer screen-space step in finest-level texels.
+  vec2 texels = lobe_uv * vec2(float(LOBE_WIDTH), float(LOBE_HEIGHT));
+  vec2 dx = dFdx(texels);
+  vec2 dy = dFdy(texels);
+  lobe_lod = max(0.0, 0.5 * log2(max(max(dot(dx, dx), dot(dy, dy)), 1e-12)));
 }
 
 void light() {

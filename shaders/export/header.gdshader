@@ -1,7 +1,7 @@
 // Godot 4 header of a generated export shader (core/export/ShaderGenerator): a
 // spatial material that reconstructs the BTF per light in light(). The parameter
-// texture arrays are Texture2DArray resources imported from the export's atlases
-// (README.md of the export); their mips must be the export's mips.
+// texture arrays are Texture2DArray resources built from the export's atlases with
+// the fitted mips (README.md of the export, godot/lobe_import.gd).
 shader_type spatial;
 
 #if LOBE_HAS_COEFFICIENTS
@@ -16,9 +16,11 @@ uniform sampler2DArray lobeAlphas : filter_linear_mipmap, repeat_enable;
 uniform vec2 lobe_tiling = vec2(1.0, 1.0);  // repeats of the sample over the mesh's uv
 
 // Godot has no mutable globals: the uv comes from the vertex stage, the tangent
-// frame from the fragment stage (light() has no TANGENT).
+// frame and the mip level from the fragment stage (light() has no TANGENT, and it
+// runs once per light, in control flow that may diverge: its fetches take the
+// level explicitly, computed in fragment() from the uv's derivatives).
 varying vec2 lobe_uv;
 varying vec3 lobe_tangent;
 varying vec3 lobe_binormal;
-#define LOBE_SET_UV(uv)
-#define LOBE_FETCH(tex, layer) texture(tex, vec3(lobe_uv, float(layer)))
+varying float lobe_lod;
+#define LOBE_FETCH(tex, uv, layer) textureLod(tex, vec3(uv, float(layer)), lobe_lod)

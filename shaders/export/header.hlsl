@@ -1,8 +1,9 @@
 // HLSL header of a generated export shader (core/export/ShaderGenerator): maps the
 // small GLSL vocabulary of shaders/common/srbf.glsl to HLSL, declares the texture
-// arrays of section 6.3 and the fetch the generated accessors use. Define LOBE_FETCH
-// (and LOBE_NO_TEXTURE_DECLARATIONS) before this text to read the arrays your own
-// way, e.g. through Unity's or Unreal's texture macros (README.md of the export).
+// arrays of section 6.3 and the fetch the generated code uses. The Unity and Unreal
+// products define LOBE_NO_TEXTURE_DECLARATIONS and their own LOBE_FETCH before this
+// text (shaders/export/unity_fetch.hlsl, unreal_fetch.hlsl): their textures are
+// function parameters, not globals (README.md of the export).
 
 #define vec2 float2
 #define vec3 float3
@@ -26,9 +27,11 @@ Texture2DArray lobeAlphas;
 SamplerState lobeSampler;  // trilinear, wrap (tiling) or clamp (one sample)
 #endif
 
-static float2 lobeUv;  // set by lobeReconstruct / lobeRadiance
-#define LOBE_SET_UV(uv) lobeUv = (uv)
+// One texel's stored layers, fetched once by LOBE_FETCH_TEXEL at the entry point
+// (uniform control flow: the implicit derivatives pick the mip) and read by the
+// accessors, so no texture fetch happens inside the model's branches.
+static float4 lobeT[LOBE_TEXEL_LAYERS];
 #ifndef LOBE_FETCH
 // The hardware's trilinear filter on the parameters: filter-then-reconstruct.
-#define LOBE_FETCH(tex, layer) tex.Sample(lobeSampler, float3(lobeUv, float(layer)))
+#define LOBE_FETCH(tex, uv, layer) tex.Sample(lobeSampler, float3(uv, float(layer)))
 #endif

@@ -1,8 +1,12 @@
 
 // Unity Shader Graph: a Custom Function node (Type File, Name LobeReconstruct,
-// precision Float) calls LobeReconstruct_float. uv, l and v as in lobeReconstruct;
-// the arrays are the global lobeCoefficients, lobeCentres, lobeAlphas and
-// lobeSampler declared above (set them from a script or the material).
-void LobeReconstruct_float(float2 uv, float3 l, float3 v, out float3 rho) {
-  rho = lobeReconstruct(uv, l, v);
+// precision Float) calls LobeReconstruct_float. Inputs: uv (Vector 2), l and v
+// (Vector 3, tangent frame, z = normal) and the three Texture 2D Array inputs named
+// below (Blackboard properties or passed in); an input of an array this export does
+// not have is not read. Output: rho (Vector 3).
+void LobeReconstruct_float(float2 uv, float3 l, float3 v, UnityTexture2DArray lobeCoefficients,
+                           UnityTexture2DArray lobeCentres, UnityTexture2DArray lobeAlphas,
+                           out float3 rho) {
+  LOBE_FETCH_TEXEL(uv);
+  rho = lobeReconstructFetched(l, v);
 }

@@ -1,8 +1,9 @@
 // `lobe export` (docs/CLI.md, docs/EXPORT.md) on a real fit: the exr preset's manifest
 // and mipmapped OpenEXR arrays, a scene profile that folds the fixed alphas and
 // reports its cost, the glTF scene against the glTF rules for extensions and the
-// extension's own JSON schema (resources/schema), the engine presets' files and
-// HLSL, and the exit codes and one-line messages of bad profiles and bad usage.
+// extension's own JSON schema (resources/schema), the engine presets' files, and the
+// exit codes and one-line messages of bad profiles and bad usage. The shaders are
+// compiled by ExportCompileTest.cpp, the glTF validated by ExportValidatorTest.cpp.
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
@@ -205,45 +206,6 @@ TEST_F(CliExport, GltfSceneFollowsTheGltfRulesAndTheExtensionSchema) {
   EXPECT_TRUE(fs::exists(path("gltf/" + ext["shaders"]["hlsl"].get<std::string>())));
 }
 
-// The HLSL after the prelude's macros: no GLSL-only names, no one-argument vector
-// splats (float3(0.0) is not HLSL), balanced brackets.
-void checkHlsl(const std::string& text) {
-  std::string body;
-  std::istringstream in(text);
-  std::map<std::string, std::string> macros;
-  for (std::string line; std::getline(in, line);) {
-    std::smatch m;
-    if (std::regex_match(line, m,
-                         std::regex(R"(#define (vec[234]|ivec[23]|inversesqrt|mix|fract) (\w+))")))
-      macros[m[1]] = m[2];
-    else if (line.rfind("#", 0) != 0 && line.find("//") != 0)
-      body += line.substr(0, line.find("//")) + "\n";
-  }
-  ASSERT_EQ(macros.size(), 8u);
-  for (const auto& [from, to] : macros)
-    body = std::regex_replace(body, std::regex("\\b" + from + "\\b"), to);
-  for (const char* glslOnly :
-       {"\\bvec[234]\\b", "\\binversesqrt\\b", "\\bsampler2DArray\\b", "\\btexture\\("})
-    EXPECT_FALSE(std::regex_search(body, std::regex(glslOnly))) << glslOnly;
-  EXPECT_EQ(std::count(body.begin(), body.end(), '('), std::count(body.begin(), body.end(), ')'));
-  EXPECT_EQ(std::count(body.begin(), body.end(), '{'), std::count(body.begin(), body.end(), '}'));
-  const std::regex ctor(R"(\bfloat[234]\()");
-  for (auto it = std::sregex_iterator(body.begin(), body.end(), ctor); it != std::sregex_iterator();
-       ++it) {
-    std::size_t i = std::size_t(it->position() + it->length());
-    int depth = 1, commas = 0;
-    for (; i < body.size() && depth > 0; ++i) {
-      if (body[i] == '(') ++depth;
-      if (body[i] == ')') --depth;
-      if (body[i] == ',' && depth == 1) ++commas;
-    }
-    EXPECT_GT(commas, 0) << "one-argument constructor at "
-                         << body.substr(std::size_t(it->position()), 40);
-  }
-  EXPECT_NE(body.find("float3 lobeReconstruct(float2 uv, float3 l, float3 v)"), std::string::npos);
-  EXPECT_NE(body.find("static float2 lobeUv"), std::string::npos);
-}
-
 TEST_F(CliExport, EnginePresetsWriteTheirLayoutReadmeAndShader) {
   const std::string scene = profile("engines.json", R"({"error_budget_percent": 0.5})");
   const std::vector<std::pair<std::string, std::string>> presets = {
@@ -273,10 +235,9 @@ TEST_F(CliExport, EnginePresetsWriteTheirLayoutReadmeAndShader) {
     EXPECT_EQ(in->spec().width, 4);
     EXPECT_EQ(in->spec().height % 4, 0);
   }
-  checkHlsl(slurp(path("unity/shaders/LobeSrbf.hlsl")));
+  // The shaders themselves are compiled by ExportCompile.*.
   EXPECT_NE(slurp(path("unity/shaders/LobeSrbf.hlsl")).find("void LobeReconstruct_float("),
             std::string::npos);
-  checkHlsl(slurp(path("unreal/shaders/LobeSrbf.ush")));
   const std::string godot = slurp(path("godot/shaders/lobe_srbf.gdshader"));
   EXPECT_NE(godot.find("shader_type spatial;"), std::string::npos);
   EXPECT_NE(godot.find("sampler2DArray"), std::string::npos);

@@ -1,5 +1,7 @@
 #include "ExportReadme.h"
 
+#include <cstdio>
+
 #include "ExportTemplates.h"
 
 namespace lobe::exports {
@@ -25,14 +27,24 @@ std::string presetSection(Preset preset) {
 
 }  // namespace
 
-std::string readmeText(Preset preset, const ExportModel& m, const nlohmann::json& arrays) {
+std::string readmeText(Preset preset, const ExportModel& m, const nlohmann::json& manifest) {
   std::string textureArrays;
-  for (const auto& [category, a] : arrays.items())
+  for (const auto& [category, a] : manifest["textures"].items())
     textureArrays += "- " + category + ": " + std::to_string(a["layers"].size()) + " layers\n";
+  std::string ranges;
+  for (const auto& [name, r] : manifest["value_ranges"].items()) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%s%s %.4g to %.4g", ranges.empty() ? "" : ", ", name.c_str(),
+                  r[0].get<double>(), r[1].get<double>());
+    ranges += buf;
+  }
   return fillTemplate(templateText("README.md.in"), {{"PRESET", toString(preset)},
                                                      {"LOBES", std::to_string(m.layout.J)},
                                                      {"VARIATES", std::to_string(m.layout.Np)},
                                                      {"TEXTURE_ARRAYS", textureArrays},
+                                                     {"PRECISION", toString(m.precision)},
+                                                     {"VALUE_RANGES", ranges},
+                                                     {"LIGHTS", manifest["lights"].dump()},
                                                      {"PRESET_SECTION", presetSection(preset)}});
 }
 

@@ -11,7 +11,7 @@ namespace lobe::exports {
 
 // Filled from the templates of core/resources/export: README.md.in, then the preset's section
 // (files.md.in for exr and gltf, with gltf-scene.md.in for gltf; unity.md.in, unreal.md.in,
-// godot.md.in). `arrays` is writeTextureArrays' result.
-std::string readmeText(Preset preset, const ExportModel& m, const nlohmann::json& arrays);
+// godot.md.in). `manifest` is the export's manifest (textures, value ranges, lights).
+std::string readmeText(Preset preset, const ExportModel& m, const nlohmann::json& manifest);
 
 }  // namespace lobe::exports

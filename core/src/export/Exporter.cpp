@@ -11,8 +11,10 @@
 #include "ExportInput.h"
 #include "ExportManifest.h"
 #include "ExportReadme.h"
+#include "ExportTemplates.h"
 #include "ExportTextures.h"
 #include "GltfWriter.h"
+#include "lobe/export/PbrFallback.h"
 #include "lobe/project/Project.h"
 #include "lobe/util/Error.h"
 
@@ -94,8 +96,11 @@ ExportReport exportProject(const Project& project, const ExportOptions& options)
     model = pruneModel(base, *options.scene, targets, prune);
   }
 
-  const int lights = options.scene ? options.scene->lights : 8;
+  const int lights = options.scene ? options.scene->lights : SceneProfile{}.lights;
   const json arrays = writeTextureArrays(model, dir, report.files);
+  // The standard material any viewer or engine shows without the SRBF shader.
+  const PbrFallback fallback = fitPbrFallback(full, targets);
+  const std::vector<std::string> fallbackFiles = writePbrTextures(fallback, dir, report.files);
   json manifest = manifestOf(model, arrays, options, L.J, lights);
   writeText(dir, "manifest.json", manifest.dump(2) + "\n", report.files);
   ShaderOptions so;
@@ -110,25 +115,35 @@ ExportReport exportProject(const Project& project, const ExportOptions& options)
     case Preset::Exr:
       break;
     case Preset::Gltf:
-      writeText(dir, "scene.gltf", gltfScene(model, arrays).dump(2) + "\n", report.files);
+      writeText(dir, "scene.gltf", gltfScene(model, arrays, fallbackFiles).dump(2) + "\n",
+                report.files);
       break;
     case Preset::Unity:
       writeAtlases(model, dir, "unity", report.files);
-      writeText(dir, "shaders/LobeSrbf.hlsl",
-                hlsl + options.shaderSource("export/unity_custom_function.hlsl"), report.files);
+      writeText(dir, "unity/Editor/LobeImport.cs",
+                std::string(templateText("engines/LobeImport.cs")), report.files);
+      so.language = ShaderLanguage::Unity;
+      writeText(dir, "shaders/LobeSrbf.hlsl", generateShader(model, so, options.shaderSource),
+                report.files);
       break;
     case Preset::Unreal:
       writeAtlases(model, dir, "unreal", report.files);
-      writeText(dir, "shaders/LobeSrbf.ush", hlsl, report.files);
+      writeText(dir, "unreal/lobe_import.py", std::string(templateText("engines/lobe_import.py")),
+                report.files);
+      so.language = ShaderLanguage::Unreal;
+      writeText(dir, "shaders/LobeSrbf.ush", generateShader(model, so, options.shaderSource),
+                report.files);
       break;
     case Preset::Godot:
       writeAtlases(model, dir, "godot", report.files);
+      writeText(dir, "godot/lobe_import.gd", std::string(templateText("engines/lobe_import.gd")),
+                report.files);
       so.language = ShaderLanguage::Godot;
       writeText(dir, "shaders/lobe_srbf.gdshader", generateShader(model, so, options.shaderSource),
                 report.files);
       break;
   }
-  writeText(dir, "README.md", readmeText(options.preset, model, arrays), report.files);
+  writeText(dir, "README.md", readmeText(options.preset, model, manifest), report.files);
 
   // What it cost: bytes and SE ratios before (the full export) and after.
   json r;
@@ -164,6 +179,12 @@ ExportReport exportProject(const Project& project, const ExportOptions& options)
     r["se_ratio_percent_before"] = nullptr;
     r["se_ratio_percent_after"] = nullptr;
   }
+  r["fallback"] = {{"material", "glTF 2.0 metallic-roughness"},
+                   {"files", fallbackFiles},
+                   {"se_reference", fallback.reference},
+                   {"se_ratio_percent", fallback.seRatioPercent},
+                   {"width", fallback.width},
+                   {"height", fallback.height}};
   json left = json::object();
   json dropped = json::array();
   for (int j : prune.droppedLobes)
@@ -191,6 +212,14 @@ ExportReport exportProject(const Project& project, const ExportOptions& options)
   writeText(dir, "export_report.json", r.dump(2) + "\n", report.files);
   report.files.pop_back();  // listed once
   return report;
+}
+
+PbrFallback projectFallback(const Project& project, const ExportOptions& options) {
+  const ParameterLayout L = project.settings.layout();
+  const ExportModel full = fullModel(L, projectMips(project), Precision::Half);
+  std::vector<std::string> warnings;
+  InputPyramid input = openInputPyramid(project, options, full, warnings);
+  return fitPbrFallback(full, RefitTargets{input.sampling, input.levels});
 }
 
 std::string summary(const ExportReport& report) {
@@ -228,6 +257,10 @@ std::string summary(const ExportReport& report) {
         buf, sizeof buf,
         "  SE ratio vs the full export %.4f%% (budget %.4f%%); no input to compare with\n",
         r["se_vs_full_percent_max_level"].get<double>(), r["error_budget_percent"].get<double>());
+  s += buf;
+  std::snprintf(buf, sizeof buf, "  PBR fallback SE ratio vs %s %.4f%%\n",
+                r["fallback"]["se_reference"].get<std::string>().c_str(),
+                r["fallback"]["se_ratio_percent"].get<double>());
   s += buf;
   return s;
 }

@@ -10,7 +10,7 @@ namespace lobe::exports {
 
 using nlohmann::json;
 
-json gltfScene(const ExportModel& m, const json& arrays) {
+json gltfScene(const ExportModel& m, const json& arrays, const std::vector<std::string>& fallback) {
   const float pos[12] = {-1, 0, 1, 1, 0, 1, 1, 0, -1, -1, 0, -1};
   const float nrm[12] = {0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0};
   const float tan[16] = {1, 0, 0, 1, 1, 0, 0, 1, 1, 0, 0, 1, 1, 0, 0, 1};
@@ -78,12 +78,23 @@ json gltfScene(const ExportModel& m, const json& arrays) {
           {"indices", 4},
           {"material", 0},
           {"mode", 4}}}}}};
-  // Viewers without the extension show a neutral grey.
+  // Viewers without the extension show the fitted metallic-roughness fallback: trilinear,
+  // repeat (the sample tiles), like the parameter arrays.
+  json images = json::array(), textures = json::array();
+  for (const std::string& uri : fallback) {
+    images.push_back({{"uri", uri}, {"mimeType", "image/png"}});
+    textures.push_back({{"source", images.size() - 1}, {"sampler", 0}});
+  }
+  g["images"] = images;
+  g["textures"] = textures;
+  g["samplers"] = {{{"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 10497}, {"wrapT", 10497}}};
   g["materials"] = {{{"name", "lobe_srbf"},
                      {"pbrMetallicRoughness",
-                      {{"baseColorFactor", {0.5, 0.5, 0.5, 1.0}},
-                       {"metallicFactor", 0.0},
-                       {"roughnessFactor", 0.6}}},
+                      {{"baseColorTexture", {{"index", 0}}},
+                       {"metallicRoughnessTexture", {{"index", 1}}},
+                       {"metallicFactor", 1.0},
+                       {"roughnessFactor", 1.0}}},
+                     {"normalTexture", {{"index", 2}}},
                      {"extensions", {{"LOBE_srbf_material", ext}}}}};
   g["buffers"] = {{{"byteLength", bytes.size()},
                    {"uri", "data:application/octet-stream;base64," + base64(bytes)}}};

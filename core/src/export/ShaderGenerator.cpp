@@ -26,14 +26,29 @@ std::string literal(double v) {
 const char* kTextureName[kCategoryCount] = {"lobeCoefficients", "lobeCentres", "lobeAlphas"};
 const char* kSwizzle = "xyzw";
 
-// The body of one accessor branch: fetches of the layers the parameters use, and
-// the expression of each parameter (a constant or a fetched channel).
+// Where each stored layer lives in the texel cache lobeT[] (category-major), and
+// how an accessor reads a parameter: a constant, lobeT[k].c (prefetched), or for
+// Godot a fetch with an explicit level in the accessor itself.
+struct TexelLayout {
+  int first[kCategoryCount] = {0, 0, 0};  // lobeT index of each category's layer 0
+  int total = 0;
+  explicit TexelLayout(const ExportModel& m) {
+    for (int c = 0; c < kCategoryCount; ++c) {
+      first[c] = total;
+      total += m.layers(Category(c));
+    }
+  }
+};
+
+// The body of one accessor branch: the fetches it needs (Godot only) and the
+// expression of each parameter.
 struct Branch {
   std::string fetches;
   std::vector<std::string> values;
 };
 
-Branch branch(const ExportModel& m, const std::vector<int>& params) {
+Branch branch(const ExportModel& m, const TexelLayout& t, bool prefetched,
+              const std::vector<int>& params) {
   Branch b;
   std::set<std::pair<int, int>> fetched;  // (category, layer)
   for (int i : params) {
@@ -43,14 +58,34 @@ Branch branch(const ExportModel& m, const std::vector<int>& params) {
       continue;
     }
     const Slot& s = m.slots[std::size_t(src.slot)];
-    std::string var = "t";  // appended, not "t" + ...: GCC 12's -Wrestrict false positive
-    var += std::to_string(int(s.category)) + "_" + std::to_string(s.layer);
-    if (fetched.insert({int(s.category), s.layer}).second)
-      b.fetches += "    vec4 " + var + " = LOBE_FETCH(" + kTextureName[int(s.category)] + ", " +
-                   std::to_string(s.layer) + ");\n";
+    const int c = int(s.category);
+    std::string var = "lobeT[";  // appended, not "a" + ...: GCC 12's -Wrestrict false positive
+    var += std::to_string(t.first[c] + s.layer) + "]";
+    if (!prefetched) {
+      var = "t";
+      var += std::to_string(c) + "_" + std::to_string(s.layer);
+      if (fetched.insert({c, s.layer}).second)
+        b.fetches += "    vec4 " + var + " = LOBE_FETCH(" + kTextureName[c] + ", lobe_uv, " +
+                     std::to_string(s.layer) + ");\n";
+    }
     b.values.push_back(var + "." + kSwizzle[s.channel]);
   }
   return b;
+}
+
+// LOBE_FETCH_TEXEL(uv): every stored layer into lobeT[], expanded at the entry point
+// (where the Unity and Unreal products' texture parameters are in scope).
+std::string fetchTexelMacro(const ExportModel& m, const TexelLayout& t) {
+  std::string s = "#define LOBE_FETCH_TEXEL(uv)";
+  const char* sep = " \\\n  ";
+  for (int c = 0; c < kCategoryCount; ++c)
+    for (int layer = 0; layer < m.layers(Category(c)); ++layer) {
+      s += sep;
+      s += "lobeT[" + std::to_string(t.first[c] + layer) + "] = LOBE_FETCH(" + kTextureName[c] +
+           ", uv, " + std::to_string(layer) + ")";
+      sep = "; \\\n  ";
+    }
+  return s + "\n";
 }
 
 std::string join(const std::vector<std::string>& v) {
@@ -61,12 +96,13 @@ std::string join(const std::vector<std::string>& v) {
 
 // The four accessors common/srbf.glsl declares, specialised to the export. Loops
 // over j and n have constant bounds, so compilers unroll them and these chains fold.
-std::string accessors(const ExportModel& m) {
+std::string accessors(const ExportModel& m, bool prefetched) {
   const ParameterLayout& L = m.layout;
+  const TexelLayout t(m);
   std::ostringstream o;
   o << "// mu_j, RGB (Eq. 8)\nvec3 srbfMu(int j) {\n";
   for (int j = 0; j < L.J; ++j) {
-    const Branch b = branch(m, {L.mu(j, 0), L.mu(j, 1), L.mu(j, 2)});
+    const Branch b = branch(m, t, prefetched, {L.mu(j, 0), L.mu(j, 1), L.mu(j, 2)});
     o << "  if (j == " << j << ") {\n"
       << b.fetches << "    return vec3(" << join(b.values) << ");\n  }\n";
   }
@@ -75,7 +111,7 @@ std::string accessors(const ExportModel& m) {
   for (int j = 0; j < L.J; ++j)
     for (int n = 0; n < L.Np; ++n) {
       const int i = L.xi(j, n);
-      const Branch b = branch(m, {i, i + 1, i + 2});
+      const Branch b = branch(m, t, prefetched, {i, i + 1, i + 2});
       // Normalised even when constant (the compiler folds it): a stored unit vector
       // is unit only to its precision, and the renderer normalises every centre.
       o << "  if (j == " << j << " && n == " << n << ") {\n"
@@ -85,14 +121,14 @@ std::string accessors(const ExportModel& m) {
   o << "// lambda_jn\nfloat srbfLambda(int j, int n) {\n";
   for (int j = 0; j < L.J; ++j)
     for (int n = 0; n < L.Np; ++n) {
-      const Branch b = branch(m, {L.lambda(j, n)});
+      const Branch b = branch(m, t, prefetched, {L.lambda(j, n)});
       o << "  if (j == " << j << " && n == " << n << ") {\n"
         << b.fetches << "    return " << b.values[0] << ";\n  }\n";
     }
   o << "  return 0.0;\n}\n\n";
   o << "// (alpha_1n, alpha_2n) of Eq. (12)\nvec2 srbfAlpha(int n) {\n";
   for (int n = 0; n < L.Np; ++n) {
-    const Branch b = branch(m, {L.alpha(n, 0), L.alpha(n, 1)});
+    const Branch b = branch(m, t, prefetched, {L.alpha(n, 0), L.alpha(n, 1)});
     o << "  if (n == " << n << ") {\n"
       << b.fetches << "    return vec2(" << join(b.values) << ");\n  }\n";
   }
@@ -109,10 +145,10 @@ std::string define(const std::string& name, const std::string& value) {
 std::string generateShader(const ExportModel& m, const ShaderOptions& options,
                            const ShaderSourceReader& read) {
   if (!read) throw WorkError("export: no shader source reader was given");
-  const char* lang = options.language == ShaderLanguage::Glsl   ? "glsl"
-                     : options.language == ShaderLanguage::Hlsl ? "hlsl"
-                                                                : "gdshader";
-  const std::string ext = lang;
+  const ShaderLanguage lang = options.language;
+  const bool godot = lang == ShaderLanguage::Godot;
+  const bool glsl = lang == ShaderLanguage::Glsl;
+  const TexelLayout t(m);
   std::ostringstream o;
   o << "// Generated by `lobe export` from shaders/common/srbf.glsl and shaders/export/. Do not "
        "edit.\n"
@@ -129,17 +165,28 @@ std::string generateShader(const ExportModel& m, const ShaderOptions& options,
   o << define("LOBE_HAS_COEFFICIENTS", m.layers(Category::Coefficients) > 0 ? "1" : "0")
     << define("LOBE_HAS_CENTRES", m.layers(Category::Centres) > 0 ? "1" : "0")
     << define("LOBE_HAS_ALPHAS", m.layers(Category::Alphas) > 0 ? "1" : "0")
+    << define("LOBE_TEXEL_LAYERS", std::to_string(std::max(1, t.total)))
+    << define("LOBE_WIDTH", std::to_string(m.levels.empty() ? 1 : m.levels.front().width))
+    << define("LOBE_HEIGHT", std::to_string(m.levels.empty() ? 1 : m.levels.front().height))
     << define("SRBF_ACCESSORS_DEFINED", "1") << "\n";
-  o << read("export/header." + ext) << "\n";
+  if (lang == ShaderLanguage::Unity) o << read("export/unity_fetch.hlsl") << "\n";
+  if (lang == ShaderLanguage::Unreal) o << read("export/unreal_fetch.hlsl") << "\n";
+  o << read(glsl    ? "export/header.glsl"
+            : godot ? "export/header.gdshader"
+                    : "export/header.hlsl")
+    << "\n";
+  if (!godot) o << fetchTexelMacro(m, t) << "\n";
   o << read("export/common.glsl") << "\n";
-  o << accessors(m) << "\n";
+  o << accessors(m, !godot) << "\n";
   o << read("common/srbf.glsl") << "\n";
   // Godot gets its own entry points (vertex/fragment/light) instead of the library
   // functions, whose array parameters its shading language may not take.
-  if (options.language == ShaderLanguage::Godot)
+  if (godot) {
     o << read("export/footer.gdshader");
-  else
+  } else {
     o << read("export/reconstruct.glsl");
+    if (lang == ShaderLanguage::Unity) o << read("export/unity_custom_function.hlsl");
+  }
   return o.str();
 }
 

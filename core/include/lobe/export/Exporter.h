@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "lobe/export/ExportModel.h"
+#include "lobe/export/PbrFallback.h"
 #include "lobe/export/SceneProfile.h"
 #include "lobe/export/ShaderGenerator.h"
 
@@ -43,6 +44,10 @@ struct ExportReport {
 // Throws InputError (bad options, profile or project; exit 2) or WorkError (the
 // output cannot be written; exit 1), each one line naming the file.
 ExportReport exportProject(const Project& project, const ExportOptions& options);
+
+// The PBR fallback an export of `project` writes (fitted against options.input as
+// exportProject does: the measured BTF where there is one that matches, else the model).
+PbrFallback projectFallback(const Project& project, const ExportOptions& options);
 
 // A few lines for a terminal: what was left out and what it cost.
 std::string summary(const ExportReport& report);

@@ -18,7 +18,9 @@ struct SceneProfile {
   // The SE ratio (percent, docs/MODEL.md "Metrics") the pruned export may add against
   // the full one, on every exported level.
   double errorBudgetPercent = 0.0;
-  int lights = 1;  // lights the generated shading function loops over (1..8)
+  // The lights the generated shading function loops over (1..8); the same 8 without
+  // a profile, so a profile that leaves it out changes nothing.
+  int lights = 8;
   // A surface larger than the sample wants the coordinate map S of section 6.3
   // (texture synthesis): recorded in the manifest, not implemented.
   bool surfaceLargerThanSample = false;

@@ -14,7 +14,10 @@
 
 namespace lobe::exports {
 
-enum class ShaderLanguage { Glsl, Hlsl, Godot };
+// Glsl: #version 430 core, 300 es or Vulkan 450 (the includer's choice); Hlsl: generic
+// (global textures and lobeSampler); Unity: a Shader Graph Custom Function file;
+// Unreal: a Custom node include (textures as node inputs); Godot: a .gdshader.
+enum class ShaderLanguage { Glsl, Hlsl, Unity, Unreal, Godot };
 
 // Reads a file of shaders/ by its path relative to it ("common/srbf.glsl"); the
 // CLI and the GUI pass gpu::embeddedShaderSource (the build's embedded copy).
