@@ -189,16 +189,18 @@ PbrFallback fitPbrFallback(const ExportModel& full, const RefitTargets& targets)
   const ExportLevel& level = full.levels.front();
   const Sampling& S = targets.sampling;
   const bool withInput = !targets.input.empty();
-  // About 800 pairs for the search (every pair for the SE ratio): the 81 x 81
-  // sampling's neighbours are a few degrees apart, far finer than the BRDF's lobes.
+  // About 800 pairs for the search, every pair for its last step: a GGX lobe sharper
+  // than the sampling fits the subset and spikes between its pairs.
+  FitPairs subset, all;
   const int stride = std::max(1, S.pairCount() / 800);
-  FitPairs P;
-  for (int k = 0; k < S.pairCount(); k += stride) {
-    P.l.push_back(S.light(k).w);
-    P.v.push_back(S.view(k).w);
-    P.w.push_back(S.weight(k));
-    P.k.push_back(k);
-  }
+  for (int k = 0; k < S.pairCount(); ++k)
+    for (FitPairs* P : {&subset, &all}) {
+      if (P == &subset && k % stride != 0) continue;
+      P->l.push_back(S.light(k).w);
+      P->v.push_back(S.view(k).w);
+      P->w.push_back(S.weight(k));
+      P->k.push_back(k);
+    }
   PbrFallback f;
   f.width = level.width;
   f.height = level.height;
@@ -212,9 +214,10 @@ PbrFallback fitPbrFallback(const ExportModel& full, const RefitTargets& targets)
             ? inputTexel(*targets.input.front(), t)
             : rhoHat(full.layout, level.params.data() + std::size_t(t) * full.layout.size(), S);
     Candidate best;
-    searchRoughnessMetallic(P, y, Vector3d::UnitZ(), best);
-    searchNormal(P, y, best);
-    searchRoughnessMetallic(P, y, best.normal, best);
+    searchRoughnessMetallic(subset, y, Vector3d::UnitZ(), best);
+    searchNormal(subset, y, best);
+    best.err = std::numeric_limits<double>::infinity();  // compared on every pair now
+    searchRoughnessMetallic(all, y, best.normal, best);
     const PbrTexel p = quantised(best);
     f.texels[std::size_t(t)] = p;
     double err = 0.0, ref = 0.0;
