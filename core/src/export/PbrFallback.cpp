@@ -16,6 +16,8 @@
 
 namespace lobe::exports {
 
+using FitPairs = PbrSearchPairs::Pairs;
+
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -54,13 +56,6 @@ void coefficients(const PairTerms& t, double m, double& q, double& a, double& c)
   a = ((1.0 - A) * (1.0 - m) / kPi + m * (1.0 - t.s) * t.dv) * t.nl;
   c = A * t.dv * t.nl;
 }
-
-// The directions the fit sums over: every `stride`-th pair of the sampling.
-struct FitPairs {
-  std::vector<Vector3d> l, v;
-  std::vector<double> w;
-  std::vector<int> k;
-};
 
 // One candidate (normal, roughness, metallic) of one texel: the base colour solved
 // per channel (Newton on the quartic in b, from the linear solution; in [0, 1]) and
@@ -129,9 +124,11 @@ void searchRoughnessMetallic(const FitPairs& P, const MatrixXd& y, const Vector3
   }
 }
 
-// Normals tilted from z by 3 to 30 degrees in 8 azimuths, then around the best.
-void searchNormal(const FitPairs& P, const MatrixXd& y, Candidate& best) {
-  for (double step : {12.0, 4.0}) {
+// Normals on two rings (step and twice it) of 8 azimuths around the best so far, for
+// each step in turn.
+void searchNormal(const FitPairs& P, const MatrixXd& y, std::initializer_list<double> steps,
+                  Candidate& best) {
+  for (double step : steps) {
     const Vector3d centre = best.normal;
     const Vector3d t1 = centre.unitOrthogonal(), t2 = centre.cross(t1);
     for (int ring = 1; ring <= 2; ++ring)
@@ -185,13 +182,9 @@ void pbrReflectance(const PbrTexel& p, const Vector3d& l, const Vector3d& v, dou
   }
 }
 
-PbrFallback fitPbrFallback(const ExportModel& full, const RefitTargets& targets) {
-  const ExportLevel& level = full.levels.front();
-  const Sampling& S = targets.sampling;
-  const bool withInput = !targets.input.empty();
-  // About 800 pairs for the search, every pair for its last step: a GGX lobe sharper
-  // than the sampling fits the subset and spikes between its pairs.
-  FitPairs subset, all;
+// About 800 pairs for the search, every pair for its last step: a GGX lobe sharper
+// than the sampling fits the subset and spikes between its pairs.
+PbrSearchPairs::PbrSearchPairs(const Sampling& S) {
   const int stride = std::max(1, S.pairCount() / 800);
   for (int k = 0; k < S.pairCount(); ++k)
     for (FitPairs* P : {&subset, &all}) {
@@ -201,6 +194,26 @@ PbrFallback fitPbrFallback(const ExportModel& full, const RefitTargets& targets)
       P->w.push_back(S.weight(k));
       P->k.push_back(k);
     }
+}
+
+PbrTexel fitPbrTexel(const PbrSearchPairs& pairs, const Eigen::MatrixXd& y) {
+  Candidate best;
+  // Roughness and metallic, then the normal at them, alternated once more on finer
+  // rings: the normal and the lobe's width trade off against each other.
+  searchRoughnessMetallic(pairs.subset, y, Vector3d::UnitZ(), best);
+  searchNormal(pairs.subset, y, {12.0, 4.0}, best);
+  searchRoughnessMetallic(pairs.subset, y, best.normal, best);
+  searchNormal(pairs.subset, y, {2.0, 1.0}, best);
+  best.err = std::numeric_limits<double>::infinity();  // compared on every pair now
+  searchRoughnessMetallic(pairs.all, y, best.normal, best);
+  return quantised(best);
+}
+
+PbrFallback fitPbrFallback(const ExportModel& full, const RefitTargets& targets) {
+  const ExportLevel& level = full.levels.front();
+  const Sampling& S = targets.sampling;
+  const bool withInput = !targets.input.empty();
+  const PbrSearchPairs pairs(S);
   PbrFallback f;
   f.width = level.width;
   f.height = level.height;
@@ -213,12 +226,7 @@ PbrFallback fitPbrFallback(const ExportModel& full, const RefitTargets& targets)
         withInput
             ? inputTexel(*targets.input.front(), t)
             : rhoHat(full.layout, level.params.data() + std::size_t(t) * full.layout.size(), S);
-    Candidate best;
-    searchRoughnessMetallic(subset, y, Vector3d::UnitZ(), best);
-    searchNormal(subset, y, best);
-    best.err = std::numeric_limits<double>::infinity();  // compared on every pair now
-    searchRoughnessMetallic(all, y, best.normal, best);
-    const PbrTexel p = quantised(best);
+    const PbrTexel p = fitPbrTexel(pairs, y);
     f.texels[std::size_t(t)] = p;
     double err = 0.0, ref = 0.0;
     for (int k = 0; k < S.pairCount(); ++k) {

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "lobe/export/ExportModel.h"
 
 namespace lobe::exports {
@@ -28,6 +30,22 @@ struct PbrFallback {
   double seRatioPercent = 0.0;
   std::string reference;
 };
+
+// The pairs of a sampling the per-texel search sums over: about 800 for the grid
+// searches, every pair for the last step.
+struct PbrSearchPairs {
+  struct Pairs {
+    std::vector<Eigen::Vector3d> l, v;
+    std::vector<double> w;
+    std::vector<int> k;  // the pair's index in the sampling
+  };
+  Pairs subset, all;
+  explicit PbrSearchPairs(const Sampling& sampling);
+};
+
+// One texel's fallback fitted to y (K x 3, the sampling's pairs in order), as the
+// textures store it (quantised).
+PbrTexel fitPbrTexel(const PbrSearchPairs& pairs, const Eigen::MatrixXd& y);
 
 // Fits the fallback on the finest level of `full` (the unpruned export).
 PbrFallback fitPbrFallback(const ExportModel& full, const RefitTargets& targets);
