@@ -78,6 +78,14 @@ TEST_F(CliExport, ExrPresetWritesTheManifestAndEveryMipOfTheArrays) {
             std::string::npos);
   EXPECT_TRUE(fs::exists(path("exr/shaders/lobe_srbf.glsl")));
   EXPECT_TRUE(fs::exists(path("exr/shaders/lobe_srbf.hlsl")));
+  // The PBR fallback: listed, written, and measured against the input.
+  ASSERT_EQ(m["fallback"]["files"].size(), 3u);
+  for (const auto& f : m["fallback"]["files"])
+    EXPECT_TRUE(fs::exists(path("exr/" + f.get<std::string>()))) << f;
+  const json rep = readJson(path("exr/export_report.json"));
+  EXPECT_EQ(rep["fallback"]["se_reference"], "input");
+  EXPECT_GT(rep["fallback"]["se_ratio_percent"].get<double>(), 0.0);
+  EXPECT_LT(rep["fallback"]["se_ratio_percent"].get<double>(), 100.0);
 }
 
 TEST_F(CliExport, SceneProfileFoldsFixedAlphasAndReportsWhatItCost) {

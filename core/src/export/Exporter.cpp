@@ -102,6 +102,10 @@ ExportReport exportProject(const Project& project, const ExportOptions& options)
   const PbrFallback fallback = fitPbrFallback(full, targets);
   const std::vector<std::string> fallbackFiles = writePbrTextures(fallback, dir, report.files);
   json manifest = manifestOf(model, arrays, options, L.J, lights);
+  manifest["fallback"] = {{"material", "glTF 2.0 metallic-roughness"},
+                          {"files", fallbackFiles},
+                          {"width", fallback.width},
+                          {"height", fallback.height}};
   writeText(dir, "manifest.json", manifest.dump(2) + "\n", report.files);
   ShaderOptions so;
   so.maxLights = lights;
