@@ -101,6 +101,7 @@ HierarchyState HierarchicalFitter::run(const Control& userControl, HierarchyStat
         if (haveLast && now() - lastEmit >= 0.3) {
           HierarchyEvent e = last;
           e.seconds = now();
+          e.levelEnd = false;  // a repeat, not the level's end again
           lastEmit = e.seconds;
           userControl.progress(e);
         }
@@ -175,6 +176,20 @@ HierarchyState HierarchicalFitter::run(const Control& userControl, HierarchyStat
                               [](double a, const LevelStats& l) { return a + l.seconds; });
     ls.seconds = now() - levelStart;
     s.stats.push_back(ls);
+    if (control.progress) {
+      HierarchyEvent e;
+      e.stage =
+          "level " + std::to_string(s.level + 1) + "/" + std::to_string(levelCount()) + ": done";
+      e.level = s.level;
+      e.levelCount = levelCount();
+      e.pass = s.pass;
+      e.texelsDone = e.texelsTotal = st.texelCount();
+      e.seconds = now();
+      e.E = sum(s.errors.back());
+      e.seRatioPercent = ls.seRatioPercent;
+      e.levelEnd = true;
+      control.progress(e);
+    }
     if (s.level + 1 >= levelCount()) {
       s.done = true;
     } else {
@@ -278,12 +293,15 @@ bool HierarchicalFitter::upsample(HierarchyState& s, const Control& c) {
       blendParameters(L, p, w, lower.data(), upper.data(),
                       params.data() + (std::size_t(y0) * W + std::size_t(t)) * n);
     };
-    // In slices, so that progress (and the trace) keeps coming.
+    // In slices, so that progress (and the trace) keeps coming. The SE ratio is
+    // that of the bands evaluated so far; before the first, this level has no
+    // error yet and counts as the zero model (100 %), as a texel fit's start does
+    // (the coarser level's figure here put its lower error on this level's curve).
     constexpr int kSlice = 2048;
     for (int t0 = 0; t0 < band.texelCount(); t0 += kSlice) {
       tbb::parallel_for(t0, std::min(band.texelCount(), t0 + kSlice), upsampleTexel);
       report(y0 * W + std::min(band.texelCount(), t0 + kSlice),
-             doneNorm2 > 0 ? 100.0 * doneE / doneNorm2 : s.stats.back().seRatioPercent);
+             doneNorm2 > 0 ? 100.0 * doneE / doneNorm2 : 100.0);
     }
     // The unconstrained weights of Eq. (13) can be large and of both signs
     // where parents are nearly collinear, and a blend of nonlinear parameters
@@ -429,6 +447,18 @@ void HierarchicalFitter::fitBruteForce(HierarchyState& s, const Control& c) {
   ls.seRatioPercent = n2 > 0 ? 100.0 * sum(s.errors[0]) / n2 : 0.0;
   s.stats = {ls};
   s.done = true;
+  if (c.progress) {
+    HierarchyEvent e;
+    e.stage = "done";
+    e.levelCount = 1;
+    e.pass = 1;
+    e.texelsDone = e.texelsTotal = W * H;
+    e.seconds = now();
+    e.E = sum(s.errors[0]);
+    e.seRatioPercent = ls.seRatioPercent;
+    e.levelEnd = true;
+    c.progress(e);
+  }
 }
 
 }  // namespace lobe

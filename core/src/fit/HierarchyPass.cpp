@@ -210,7 +210,9 @@ bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
       s.abnormal += out.abnormal;
       std::vector<double> classErrors(std::size_t(band.texelCount()), 0.0);
       for (int t : texels) classErrors[std::size_t(t)] = fitter.lastErrors()[std::size_t(t)];
-      // Progress during the rescue and the polish: the level as committed so far.
+      // Progress during the rescue and the polish: the level as committed so far,
+      // with this class at its errors after the solve (committed only after the
+      // end game; without them the trace jumped back to the class's start).
       const auto report = [&](const std::string& stage) {
         if (!c.progress) return;
         HierarchyEvent e;
@@ -221,8 +223,10 @@ bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
         e.texelsDone = b * rows * W + (colour + 1) * band.texelCount() / colours;
         e.texelsTotal = W * H;
         e.seconds = now();
-        e.E = sum(errors);
-        e.seRatioPercent = levelN2 > 0 ? 100.0 * e.E / levelN2 : 0.0;
+        double E = sum(errors);
+        for (int t : texels) E += classErrors[std::size_t(t)] - errors[first + std::size_t(t)];
+        e.E = E;
+        e.seRatioPercent = levelN2 > 0 ? 100.0 * E / levelN2 : 0.0;
         c.progress(e);
       };
       if (!full && s.pass == 0 && h_.rescueFraction > 0.0) {

@@ -196,7 +196,7 @@ FitJobResult FitJob::fitRound(const FitJobEvents& events) {
   std::atomic<bool> hitTimeLimit{false}, reachedTarget{false};
   HierarchicalFitter::Control ctl;
   ctl.progress = [&](const HierarchyEvent& e) {
-    if (e.seconds - lastTrace_ >= 0.25 || trace_.empty()) {
+    if (e.seconds - lastTrace_ >= 0.25 || trace_.empty() || e.levelEnd) {
       trace_.push_back({{"t", secondsBefore_ + e.seconds},
                         {"se_ratio_percent", e.seRatioPercent},
                         {"E", e.E},

@@ -90,6 +90,7 @@ struct HierarchyEvent {
   double seconds = 0.0;                 // fitting time, including before a resume
   double E = 0.0;                       // sum of E_err over the level's texels
   double seRatioPercent = 0.0;          // of the level
+  bool levelEnd = false;                // the level's final error (a trace keeps every one)
 };
 
 struct LevelStats {
