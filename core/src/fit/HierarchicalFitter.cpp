@@ -176,20 +176,11 @@ HierarchyState HierarchicalFitter::run(const Control& userControl, HierarchyStat
                               [](double a, const LevelStats& l) { return a + l.seconds; });
     ls.seconds = now() - levelStart;
     s.stats.push_back(ls);
-    if (control.progress) {
-      HierarchyEvent e;
-      e.stage =
-          "level " + std::to_string(s.level + 1) + "/" + std::to_string(levelCount()) + ": done";
-      e.level = s.level;
-      e.levelCount = levelCount();
-      e.pass = s.pass;
-      e.texelsDone = e.texelsTotal = st.texelCount();
-      e.seconds = now();
-      e.E = sum(s.errors.back());
-      e.seRatioPercent = ls.seRatioPercent;
-      e.levelEnd = true;
-      control.progress(e);
-    }
+    if (control.progress)
+      control.progress(hierarchy::levelEndEvent(
+          "level " + std::to_string(s.level + 1) + "/" + std::to_string(levelCount()) + ": done",
+          s.level, levelCount(), s.pass, st.texelCount(), now(), sum(s.errors.back()),
+          ls.seRatioPercent));
     if (s.level + 1 >= levelCount()) {
       s.done = true;
     } else {
@@ -447,18 +438,9 @@ void HierarchicalFitter::fitBruteForce(HierarchyState& s, const Control& c) {
   ls.seRatioPercent = n2 > 0 ? 100.0 * sum(s.errors[0]) / n2 : 0.0;
   s.stats = {ls};
   s.done = true;
-  if (c.progress) {
-    HierarchyEvent e;
-    e.stage = "done";
-    e.levelCount = 1;
-    e.pass = 1;
-    e.texelsDone = e.texelsTotal = W * H;
-    e.seconds = now();
-    e.E = sum(s.errors[0]);
-    e.seRatioPercent = ls.seRatioPercent;
-    e.levelEnd = true;
-    c.progress(e);
-  }
+  if (c.progress)
+    c.progress(hierarchy::levelEndEvent("done", 0, 1, 1, W * H, now(), sum(s.errors[0]),
+                                        ls.seRatioPercent));
 }
 
 }  // namespace lobe

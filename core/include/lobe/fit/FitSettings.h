@@ -58,7 +58,7 @@ struct FitSettings {
   // some cost in SE ratio (docs/BENCHMARKS.md): mu >= 0 in every channel,
   // bandwidths >= kEditableLambdaFloor (no lobe grows away from its centre),
   // centres on the upper hemisphere (z >= 0) of their variate, and lobe j the
-  // j-th largest by its mean energy over the texture (orderLobesByEnergy).
+  // j-th largest by its mean energy over the texture (energyOrder, applied by FitJob).
   bool editable = false;
   static constexpr double kEditableLambdaFloor = 0.1;
   // The lower bound of every mu for a texel bound of bMax (section 7.2: -bMax).
