@@ -189,5 +189,35 @@ TEST_F(Hierarchy, RecoversSmoothlyVaryingKnownLobes) {
   EXPECT_EQ(st.stats.size(), std::size_t(pyr.levelCount()));
 }
 
+// More lobes never start the hierarchy worse: the coarsest level's error falls
+// (or stays) as J grows past the nesting threshold (HierarchicalFitter.cpp,
+// kNestedLobes), on the leather and the studs with their shadows and highlights.
+// Without the nested competitor this fails on both: J = 16 ended at 2.78
+// against 1.26 for J = 8 on the leather, J = 24 at 2.42 against 1.17 on the studs.
+TEST_F(Hierarchy, MoreLobesNeverMakeTheCoarsestFitWorse) {
+  for (const char* material : {"default", "studs"}) {
+    const Btf btf = synth::generate({material, 4, 4, 7});
+    const Pyramid p = pyramidOf(btf);
+    FitSettings s;
+    s.maxRounds = 1;
+    s.jointIterations = 60;
+    s.lmIterations = 5;
+    std::vector<double> coarsest;
+    for (int J : {8, 16, 24}) {
+      s.lobes = J;
+      CpuGradientBackend backend;
+      HierarchicalFitter f(p, s, quickHierarchy(), backend, inputMax(btf));
+      const HierarchyState st = f.run({});
+      ASSERT_TRUE(st.done);
+      double e = 0;
+      for (double v : st.errors.front()) e += v;
+      coarsest.push_back(e);
+    }
+    for (std::size_t k = 1; k < coarsest.size(); ++k)
+      EXPECT_LE(coarsest[k], coarsest[k - 1] * (1 + 1e-6))
+          << material << ": J = " << 8 * (k + 1) << " against " << 8 * k;
+  }
+}
+
 }  // namespace
 }  // namespace lobe

@@ -195,7 +195,82 @@ HierarchyState HierarchicalFitter::run(const Control& userControl, HierarchyStat
   return s;
 }
 
-// Level 0: the section 6.1 initial guess and Optimize, with restarts if Np > 3.
+namespace {
+
+// Above this J the coarsest level also fits ceil(J / 2) lobes (by the same rule),
+// grows them to J with greedy lobes (appendGreedyLobe) and refines them with
+// the full effort; each texel keeps the better of that and the direct J fit.
+// More lobes then never start the hierarchy worse than fewer: the direct J = 24
+// fit of the 1x1 level of @default ended at 0.86 % against 0.38 % at J = 16
+// (docs/BENCHMARKS.md, "More lobes"), while every texel fitted on its own fell
+// with J. The coarsest level has a texel or a few, so this costs little.
+constexpr int kNestedLobes = 8;
+
+// The coarsest fit of `settings.lobes` lobes into params, with its errors.
+FitOutcome nestedCoarsestFit(GradientBackend& backend, const Btf& btf, const FitSettings& settings,
+                             double bMax, const std::vector<int>& texels,
+                             const FitObserver& observer, std::vector<double>& params,
+                             std::vector<double>& errors) {
+  TexelFitter fitter(backend, btf, settings);
+  fitter.setBMax(bMax);
+  FitOutcome out = fitter.fit(texels, params, observer);
+  if (out.cancelled) return out;
+  errors = fitter.errors(texels, params);
+  if (settings.lobes <= kNestedLobes) return out;
+  // The competitor runs quietly: its fewer lobes' errors are no point of this
+  // level's curve.
+  FitObserver quiet;
+  quiet.cancelled = observer.cancelled;
+  FitSettings fewer = settings;
+  fewer.lobes = (settings.lobes + 1) / 2;
+  std::vector<double> half, halfErrors;
+  const FitOutcome h =
+      nestedCoarsestFit(backend, btf, fewer, bMax, texels, quiet, half, halfErrors);
+  out.evaluations += h.evaluations;
+  out.abnormal += h.abnormal;
+  if (h.cancelled) {
+    out.cancelled = true;
+    return out;
+  }
+  const ParameterLayout L = settings.layout();
+  const std::size_t n = std::size_t(L.size()), nHalf = std::size_t(fewer.layout().size());
+  std::vector<double> grown(params.size());
+  tbb::parallel_for(std::size_t(0), texels.size(), [&](std::size_t i) {
+    const std::size_t t = std::size_t(texels[i]);
+    std::vector<double> x(half.begin() + std::ptrdiff_t(t * nHalf),
+                          half.begin() + std::ptrdiff_t((t + 1) * nHalf));
+    for (int j = fewer.lobes; j < L.J; ++j) {
+      std::vector<double> next(std::size_t(ParameterLayout{j + 1, L.Np}.size()));
+      appendGreedyLobe(btf, int(t), {j, L.Np}, x.data(), settings, bMax, next.data());
+      x.swap(next);
+    }
+    std::copy(x.begin(), x.end(), grown.begin() + std::ptrdiff_t(t * n));
+  });
+  // The competitor's fitters bound the same data to the backend, so this
+  // fitter's solves still see its own texels.
+  const FitOutcome g = fitter.refine(
+      texels, grown, {settings.maxRounds, settings.jointIterations, settings.lmIterations}, quiet);
+  out.evaluations += g.evaluations;
+  out.abnormal += g.abnormal;
+  if (g.cancelled) {
+    out.cancelled = true;
+    return out;
+  }
+  const std::vector<double> grownErrors = fitter.errors(texels, grown);
+  for (std::size_t i = 0; i < texels.size(); ++i) {
+    const std::size_t t = std::size_t(texels[i]);
+    if (!(grownErrors[i] < errors[i])) continue;
+    errors[i] = grownErrors[i];
+    std::copy(grown.begin() + std::ptrdiff_t(t * n), grown.begin() + std::ptrdiff_t((t + 1) * n),
+              params.begin() + std::ptrdiff_t(t * n));
+  }
+  return out;
+}
+
+}  // namespace
+
+// Level 0: the section 6.1 initial guess and Optimize, with restarts if Np > 3
+// (and for J > kNestedLobes the nested competitor above).
 bool HierarchicalFitter::fitCoarsest(HierarchyState& s, const Control& c) {
   const TexelStore& st = store(0);
   const Btf btf = st.load();
@@ -220,11 +295,13 @@ bool HierarchicalFitter::fitCoarsest(HierarchyState& s, const Control& c) {
     c.progress(e);
   };
   o.cancelled = [&] { return c.cancelled && c.cancelled(); };
-  const FitOutcome out = fitter.fit(texels, params, o);
+  std::vector<double> errors;
+  const FitOutcome out =
+      nestedCoarsestFit(backend_, btf, fit_, inputMax_, texels, o, params, errors);
   if (out.cancelled) return false;
   s.abnormal += out.abnormal;
   s.params = {params};
-  s.errors = {fitter.errors(texels, params)};
+  s.errors = {errors};
   s.pass = 1;
   s.upsampled = true;
   s.passStartE = sum(s.errors[0]);
