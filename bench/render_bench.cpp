@@ -15,6 +15,12 @@
 // "raw_1page" renders the same scene from the pairs with theta <= 45 degrees only
 // (UBO2003's first 37 directions: 1369 pairs, one page) to show that cost.
 //
+// "synthesized" renders the same scene through section 6.3's coordinate map S: a
+// 128 x 128 surface (4 x 4 samples) synthesized from the same parameters
+// (synth/CoordinateSynthesis.h, seed 1), tiled 16 x 8 over the sphere so that each
+// pixel covers as many sample texels as in the plain frame; "tiled_map" is the
+// same path with the plain tiling as S (the cost of the path without seams).
+//
 //   render_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 
 #include <benchmark/benchmark.h>
@@ -31,6 +37,7 @@
 #include "ParameterTextures.h"
 #include "RawBtfTextures.h"
 #include "Renderer.h"
+#include "SynthesisTexture.h"
 #include "lobe/btf/Btf.h"
 #include "lobe/gpu/Camera.h"
 #include "lobe/gpu/GlContext.h"
@@ -38,6 +45,7 @@
 #include "lobe/gpu/ParameterMips.h"
 #include "lobe/io/BtfSource.h"
 #include "lobe/io/Input.h"
+#include "lobe/synth/CoordinateSynthesis.h"
 
 namespace {
 
@@ -103,6 +111,16 @@ struct Setup {
   std::unique_ptr<io::BtfSource> input = io::openInput("@default");
   RawBtfTextures raw{*context, *input};
   Renderer renderer{*context, &parameters, &raw};
+  synth::CoordinateMap map = [this] {
+    synth::SynthesisSettings settings;
+    settings.width = settings.height = 128;
+    return synth::synthesizeCoordinates(
+        synth::appearanceFeatures(mips.layout(), 32, 32, mips.mip(0).params.data()), settings);
+  }();
+  SynthesisTexture synthesis{*context, map, mips.count()};
+  Renderer synthesizedRenderer{*context, &parameters, nullptr, &synthesis};
+  SynthesisTexture tiledMap{*context, synth::tiledCoordinates(32, 32, 128, 128), mips.count()};
+  Renderer tiledMapRenderer{*context, &parameters, nullptr, &tiledMap};
   Btf upperDirections = firstDirections(*input, 37);  // UBO2003 rings theta = 0..45
   std::unique_ptr<io::BtfSource> upperSource = io::memorySource(upperDirections, "memory", 2);
   RawBtfTextures rawOnePage{*context, *upperSource};
@@ -116,6 +134,8 @@ struct Setup {
   Setup() {
     renderer.prepare();
     onePageRenderer.prepare();
+    synthesizedRenderer.prepare();
+    tiledMapRenderer.prepare();
   }
 };
 
@@ -124,15 +144,22 @@ Setup& setup() {
   return s;
 }
 
-// range(0): the RenderMode; range(1) = 1: the one-page raw data.
+// range(0): the RenderMode; range(1) = 1: the one-page raw data, 2: through the
+// synthesized S, 3: through the tiled S.
 void BM_RenderFrame(benchmark::State& state) {
   Setup& s = setup();
   RenderOptions options;
   options.mode = RenderMode(state.range(0));
-  const bool onePage = state.range(1) == 1;
-  Renderer& renderer = onePage ? s.onePageRenderer : s.renderer;
-  state.SetLabel(onePage ? "raw_1page" : toString(options.mode));
-  const Eigen::Vector2f tiling(64.0f, 32.0f);
+  const int variant = int(state.range(1));
+  Renderer& renderer = variant == 1   ? s.onePageRenderer
+                       : variant == 2 ? s.synthesizedRenderer
+                       : variant == 3 ? s.tiledMapRenderer
+                                      : s.renderer;
+  const char* labels[] = {"", "raw_1page", "synthesized", "tiled_map"};
+  state.SetLabel(variant ? labels[variant] : toString(options.mode));
+  // The surface is 4 x 4 samples: a quarter of the repeats covers the sphere alike.
+  const Eigen::Vector2f tiling =
+      variant >= 2 ? Eigen::Vector2f(16.0f, 8.0f) : Eigen::Vector2f(64.0f, 32.0f);
   // One untimed frame: first-use costs (texture residency, lazy driver state).
   renderer.renderScene(s.target, s.sphere, s.camera, s.lights, options, tiling);
   glFinish();
@@ -148,6 +175,8 @@ BENCHMARK(BM_RenderFrame)
     ->Args({int(RenderMode::ReconstructThenFilter), 0})
     ->Args({int(RenderMode::RawData), 0})
     ->Args({int(RenderMode::RawData), 1})
+    ->Args({int(RenderMode::FilterThenReconstruct), 2})
+    ->Args({int(RenderMode::FilterThenReconstruct), 3})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);

@@ -180,6 +180,11 @@ std::vector<CommandSpec> makeSpecs() {
                    {"--level", "N", "the hierarchy level to render (the finest)"},
                    {"--size", "WxH", "image size (the texture's)"},
                    {"--input", "INPUT", "the measured data of --mode raw (the project's)"},
+                   {"--synthesize", "WxH",
+                    "a surface of W x H sample texels through the synthesized coordinate map S "
+                    "(section 6.3); a slice is one pixel per texel"},
+                   {"--seed", "S", "the seed of --synthesize (1)"},
+                   {"--tile", "WxH", "the same surface with the sample tiled (the baseline)"},
                }});
   c.push_back({"export",
                "PROJECT --preset PRESET -o DIR [options]",

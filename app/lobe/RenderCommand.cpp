@@ -1,6 +1,6 @@
 // `lobe render PROJECT (--light T,P --view T,P | --scene SCENE.json) -o IMAGE
 //   [--backend gl|cpu] [--mode filter|reconstruct|raw|fallback] [--level N] [--size WxH]
-//   [--input INPUT]`
+//   [--input INPUT] [--synthesize WxH [--seed S] | --tile WxH]`
 //
 // A texture-space slice (rho for one light and view over the whole texture, the
 // fitted counterpart of `lobe slice`) or a scene rendered offscreen, written as
@@ -26,6 +26,12 @@
 // 0 the coarsest as in `lobe eval`; a scene with --level reads that level only);
 // smaller sizes read coarser mips. --mode raw renders the measured BTF the project
 // was fitted on (its stored input reference, or --input INPUT).
+//
+// --synthesize WxH renders a surface of W x H sample texels through section 6.3's
+// coordinate map S (synth/CoordinateSynthesis.h, seed --seed): a slice is then one
+// pixel per surface texel unless --size says otherwise, a scene repeats the surface
+// `tiling` times. --tile WxH renders the same surface with the sample tiled (the
+// baseline synthesis is compared with).
 
 #include "RenderCommand.h"
 #include "CliArgs.h"
@@ -54,6 +60,7 @@
 #include "lobe/io/ImageFile.h"
 #include "lobe/io/Input.h"
 #include "lobe/project/Project.h"
+#include "lobe/synth/CoordinateSynthesis.h"
 #include "lobe/util/Error.h"
 #include "lobe/util/Log.h"
 
@@ -64,7 +71,7 @@ using nlohmann::json;
 using namespace lobe::gpu;
 
 // "WxH", each 1..16384.
-std::pair<int, int> parseSize(const std::string& value) {
+std::pair<int, int> parseSize(const std::string& value, const std::string& option = "--size") {
   const auto x = value.find('x');
   char* end = nullptr;
   const std::string a = value.substr(0, x);
@@ -73,7 +80,8 @@ std::pair<int, int> parseSize(const std::string& value) {
   const std::string b = ok ? value.substr(x + 1) : "";
   const long h = std::strtol(b.c_str(), &end, 10);
   ok = ok && !b.empty() && !*end && w >= 1 && h >= 1 && w <= 16384 && h <= 16384;
-  if (!ok) throw InputError("render: --size expects WxH (1..16384 each), got '" + value + "'");
+  if (!ok)
+    throw InputError("render: " + option + " expects WxH (1..16384 each), got '" + value + "'");
   return {int(w), int(h)};
 }
 
@@ -295,6 +303,27 @@ int cmdRender(int argc, char** argv) {
   if (a.has("--mode")) modeFlag = parseMode("render: --mode", a.get("--mode"));
   std::optional<std::pair<int, int>> sizeFlag;
   if (a.has("--size")) sizeFlag = parseSize(a.get("--size"));
+  // A surface larger than the sample (section 6.3): synthesized through S, or the
+  // sample tiled over it (the baseline), W x H sample texels.
+  if (a.has("--synthesize") && a.has("--tile"))
+    throw InputError("render: give --synthesize WxH or --tile WxH, not both");
+  const std::string surfaceFlag = a.has("--synthesize") ? "--synthesize" : "--tile";
+  std::optional<std::pair<int, int>> surface;
+  if (a.has(surfaceFlag)) surface = parseSize(a.get(surfaceFlag), surfaceFlag);
+  std::uint64_t seed = 1;
+  if (a.has("--seed")) {
+    const std::string v = a.get("--seed");
+    char* end = nullptr;
+    const unsigned long long n = std::strtoull(v.c_str(), &end, 10);
+    if (v.empty() || *end || v[0] == '-')
+      throw InputError("render: --seed expects a non-negative integer, got '" + v + "'");
+    if (!a.has("--synthesize")) throw InputError("render: --seed needs --synthesize WxH");
+    seed = n;
+  }
+  if (surface && backend == "cpu")
+    throw InputError("render: " + surfaceFlag + " renders on the GPU (--backend gl)");
+  if (surface && a.has("--level"))
+    throw InputError("render: " + surfaceFlag + " renders every level; leave out --level");
 
   // Everything the user gave is checked before any file is read.
   std::optional<Scene> scene;
@@ -312,6 +341,9 @@ int cmdRender(int argc, char** argv) {
                                    : RenderMode::FilterThenReconstruct;
   if (backend == "cpu" && mode == RenderMode::RawData)
     throw InputError("render: --backend cpu renders the fitted parameters (filter, reconstruct)");
+  if (surface && mode == RenderMode::RawData)
+    throw InputError("render: " + surfaceFlag +
+                     " reads the fitted parameters (filter, reconstruct), not --mode raw");
 
   const Project project = loadProject(projectPath);
   const ParameterMips mips = ParameterMips::fromProject(project);
@@ -337,6 +369,22 @@ int cmdRender(int argc, char** argv) {
     width = mips.mip(mip).width;
     height = mips.mip(mip).height;
   }
+  std::optional<synth::CoordinateMap> map;
+  if (surface) {
+    const ParameterMip& finest = mips.mip(0);
+    if (a.has("--synthesize")) {
+      synth::SynthesisSettings settings;
+      std::tie(settings.width, settings.height) = *surface;
+      settings.seed = seed;
+      map = synth::synthesizeCoordinates(
+          synth::appearanceFeatures(mips.layout(), finest.width, finest.height,
+                                    finest.params.data()),
+          settings);
+    } else {
+      map = synth::tiledCoordinates(finest.width, finest.height, surface->first, surface->second);
+    }
+    std::tie(width, height) = *surface;  // one pixel per surface texel
+  }
   if (scene) {
     width = scene->width;
     height = scene->height;
@@ -345,6 +393,9 @@ int cmdRender(int argc, char** argv) {
   // A slice takes the exact level of detail, log2 of texels per pixel, on both
   // backends: drivers may approximate it (llvmpipe's is 0.389 for 0.415), and a
   // slice is for comparing. The GPU still filters in hardware (textureLod).
+  if (slice && !options.lod && map)
+    options.lod = float(std::max(
+        0.0, std::log2(std::max(double(map->width) / width, double(map->height) / height))));
   if (slice && !options.lod) options.lod = float(SliceReference(mips).levelOfDetail(width, height));
 
   if (slice && backend == "cpu") {
@@ -358,7 +409,7 @@ int cmdRender(int argc, char** argv) {
     renderer = MaterialRenderer::headless();
   } catch (const GpuUnavailable& e) {
     // Only a slice the user did not ask the GPU for has a CPU path to fall back on.
-    if (!slice || a.has("--backend") || mode == RenderMode::RawData) throw;
+    if (!slice || a.has("--backend") || mode == RenderMode::RawData || map) throw;
     log::warning(std::string(e.what()) + "; rendering the slice on the CPU");
     const SliceReference reference(mips);
     writeOutput(output, width, height, reference.render(width, height, light.w, view.w, options));
@@ -370,6 +421,7 @@ int cmdRender(int argc, char** argv) {
     renderer->setMeasured(*source);
   } else {
     renderer->setParameters(&mips);
+    if (map) renderer->setSynthesis(&*map);
   }
   std::vector<float> rgb;
   if (slice) {

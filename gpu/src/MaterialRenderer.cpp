@@ -2,11 +2,15 @@
 
 #include <epoxy/gl.h>
 
+#include <optional>
+#include <string>
+
 #include "GlMesh.h"
 #include "OffscreenTarget.h"
 #include "ParameterTextures.h"
 #include "RawBtfTextures.h"
 #include "Renderer.h"
+#include "SynthesisTexture.h"
 #include "lobe/gpu/GlContext.h"
 #include "lobe/io/BtfSource.h"
 
@@ -35,14 +39,38 @@ struct MaterialRenderer::Gpu {
   std::unique_ptr<GlContext> context;
   std::unique_ptr<ParameterTextures> parameters;
   std::unique_ptr<RawBtfTextures> measured;
-  std::unique_ptr<Renderer> renderer;  // null when a source changed since it was made
+  std::optional<synth::CoordinateMap> synthesisMap;
+  std::unique_ptr<SynthesisTexture> synthesis;  // of synthesisMap, for the present parameters
+  std::unique_ptr<Renderer> renderer;           // null when a source changed since it was made
+  std::unique_ptr<Renderer> sampleRenderer;     // raw data beside a synthesized surface: no S
   std::unique_ptr<GlMesh> mesh;
   std::unique_ptr<OffscreenTarget> target;
 
+  void uploadSynthesis() {
+    renderer.reset();
+    sampleRenderer.reset();
+    synthesis.reset();
+    if (synthesisMap && parameters)
+      synthesis =
+          std::make_unique<SynthesisTexture>(*context, *synthesisMap, parameters->mipCount());
+  }
   Renderer& current() {
     if (!renderer)
-      renderer = std::make_unique<Renderer>(*context, parameters.get(), measured.get());
+      renderer =
+          std::make_unique<Renderer>(*context, parameters.get(), measured.get(), synthesis.get());
     return *renderer;
+  }
+  // Raw data is not read through S: with a synthesized surface, the measured sample
+  // is tiled at the same texel density instead (the scene's uvTiling times the
+  // surface's size in samples).
+  Renderer& forMode(RenderMode mode, Eigen::Vector2f& uvTiling) {
+    if (mode != RenderMode::RawData || !synthesis) return current();
+    uvTiling = uvTiling.cwiseProduct(
+        Eigen::Vector2f(float(synthesis->width()) / float(synthesis->sampleWidth()),
+                        float(synthesis->height()) / float(synthesis->sampleHeight())));
+    if (!sampleRenderer)
+      sampleRenderer = std::make_unique<Renderer>(*context, parameters.get(), measured.get());
+    return *sampleRenderer;
   }
   const OffscreenTarget& targetOf(int width, int height) {
     if (!target || target->width() != width || target->height() != height)
@@ -76,24 +104,55 @@ std::string MaterialRenderer::glVersion() const {
 
 void MaterialRenderer::setParameters(const ParameterMips* mips) {
   gpu_->renderer.reset();
+  gpu_->sampleRenderer.reset();
   gpu_->parameters.reset();
+  gpu_->synthesis.reset();
   if (mips) gpu_->parameters = std::make_unique<ParameterTextures>(*gpu_->context, *mips);
+  // A map made for another sample does not apply to these parameters.
+  const auto& map = gpu_->synthesisMap;
+  if (map && mips &&
+      (map->sampleWidth != mips->mip(0).width || map->sampleHeight != mips->mip(0).height))
+    gpu_->synthesisMap.reset();
+  gpu_->uploadSynthesis();
+}
+
+void MaterialRenderer::setSynthesis(const synth::CoordinateMap* map) {
+  if (map && gpu_->parameters &&
+      (map->sampleWidth != gpu_->parameters->width() ||
+       map->sampleHeight != gpu_->parameters->height()))
+    throw GpuError("render: the synthesis map was made for a " + std::to_string(map->sampleWidth) +
+                   "x" + std::to_string(map->sampleHeight) + " sample, the parameters are " +
+                   std::to_string(gpu_->parameters->width()) + "x" +
+                   std::to_string(gpu_->parameters->height()));
+  if (map) {
+    gpu_->synthesisMap = *map;
+  } else {
+    gpu_->synthesisMap.reset();
+  }
+  gpu_->uploadSynthesis();
+}
+
+bool MaterialRenderer::hasSynthesis() const {
+  return gpu_->synthesisMap.has_value();
 }
 
 void MaterialRenderer::setMeasured(const io::BtfSource& source) {
   gpu_->renderer.reset();
+  gpu_->sampleRenderer.reset();
   gpu_->measured.reset();
   gpu_->measured = std::make_unique<RawBtfTextures>(*gpu_->context, source);
 }
 
 void MaterialRenderer::setMeasured(const MeasuredData& data) {
   gpu_->renderer.reset();
+  gpu_->sampleRenderer.reset();
   gpu_->measured.reset();
   gpu_->measured = std::make_unique<RawBtfTextures>(*gpu_->context, data);
 }
 
 void MaterialRenderer::clearMeasured() {
   gpu_->renderer.reset();
+  gpu_->sampleRenderer.reset();
   gpu_->measured.reset();
 }
 
@@ -126,7 +185,9 @@ std::vector<float> MaterialRenderer::renderScene(int width, int height, const Ca
                                                  const Eigen::Vector2f& uvTiling) {
   if (!gpu_->mesh) throw GpuError("render: no mesh was set for the scene");
   const OffscreenTarget& target = gpu_->targetOf(width, height);
-  gpu_->current().renderScene(target, *gpu_->mesh, camera, lights, options, uvTiling);
+  Eigen::Vector2f tiling = uvTiling;
+  Renderer& renderer = gpu_->forMode(options.mode, tiling);
+  renderer.renderScene(target, *gpu_->mesh, camera, lights, options, tiling);
   return target.readRgb();
 }
 

@@ -16,6 +16,8 @@ inline constexpr int kUnitLightCandidates = 3;
 inline constexpr int kUnitViewCandidates = 4;
 // The raw BTF pages: kUnitRaw + page, as many pages as RawBtfTextures needs.
 inline constexpr int kUnitRaw = 5;
+// Section 6.3's synthesized coordinate map S: the last unit GL 4.3 guarantees (16).
+inline constexpr int kUnitSynthesis = 15;
 
 inline constexpr int kBlockScene = 0;
 inline constexpr int kBlockRawDirections = 1;
@@ -27,6 +29,7 @@ inline Defines bindingDefines() {
           {"LOBE_UNIT_LIGHT_CANDIDATES", std::to_string(kUnitLightCandidates)},
           {"LOBE_UNIT_VIEW_CANDIDATES", std::to_string(kUnitViewCandidates)},
           {"LOBE_UNIT_RAW", std::to_string(kUnitRaw)},
+          {"LOBE_UNIT_SYNTHESIS", std::to_string(kUnitSynthesis)},
           {"LOBE_BLOCK_SCENE", std::to_string(kBlockScene)},
           {"LOBE_BLOCK_RAW_DIRECTIONS", std::to_string(kBlockRawDirections)}};
 }

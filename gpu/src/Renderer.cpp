@@ -23,8 +23,8 @@ const char* toString(RenderMode mode) {
 }
 
 Renderer::Renderer(GlContext& context, const ParameterTextures* parameters,
-                   const RawBtfTextures* raw)
-    : context_(context), parameters_(parameters), raw_(raw) {
+                   const RawBtfTextures* raw, const SynthesisTexture* synthesis)
+    : context_(context), parameters_(parameters), raw_(raw), synthesis_(synthesis) {
   context_.checkCurrent();
   emptyVao_ = createVertexArray();
   sceneBlock_ = createBuffer(sizeof(render::SceneBlock), nullptr, GL_DYNAMIC_DRAW);
@@ -40,6 +40,8 @@ const GlProgram& Renderer::program(bool scene, RenderMode mode) {
     throw GpuError("renderer: raw-data rendering needs the measured BTF");
   if (mode != RenderMode::RawData && !parameters_)
     throw GpuError(std::string("renderer: ") + toString(mode) + " rendering needs parameters");
+  if (mode == RenderMode::RawData && synthesis_)
+    throw GpuError("renderer: raw-data rendering reads the sample, not a synthesized surface");
   // Raw-data programs still include the parameter accessors (one shading file); a
   // 1-lobe layout keeps them small when there are no parameters.
   const ParameterLayout L = parameters_ ? parameters_->layout() : ParameterLayout{1, 1};
@@ -52,7 +54,8 @@ const GlProgram& Renderer::program(bool scene, RenderMode mode) {
                                  {"LOBE_MODE_RECONSTRUCT_THEN_FILTER",
                                   std::to_string(int(RenderMode::ReconstructThenFilter))},
                                  {"LOBE_MODE_RAW_DATA", std::to_string(int(RenderMode::RawData))},
-                                 {"LOBE_RENDER_MODE", std::to_string(int(mode))}});
+                                 {"LOBE_RENDER_MODE", std::to_string(int(mode))},
+                                 {"LOBE_SYNTHESIS", synthesis_ ? "1" : "0"}});
   if (mode == RenderMode::RawData) {
     const Defines raw = raw_->defines();
     defines.insert(defines.end(), raw.begin(), raw.end());
@@ -65,7 +68,7 @@ const GlProgram& Renderer::program(bool scene, RenderMode mode) {
 void Renderer::prepare() {
   for (RenderMode mode : {RenderMode::FilterThenReconstruct, RenderMode::ReconstructThenFilter,
                           RenderMode::RawData}) {
-    if ((mode == RenderMode::RawData) ? !raw_ : !parameters_) continue;
+    if ((mode == RenderMode::RawData) ? !raw_ || synthesis_ : !parameters_) continue;
     program(false, mode);
     program(true, mode);
   }
@@ -77,6 +80,7 @@ void Renderer::bindSources(RenderMode mode, const RenderOptions& options, bool r
     raw_->bind(options.filter, repeat);
   else
     parameters_->bind(options.filter, repeat);
+  if (synthesis_) synthesis_->bind();
   glUniform1f(p.uniform("btfLod"), options.lod ? std::max(*options.lod, 0.0f) : -1.0f);
   glUniform1i(p.uniform("btfRepeat"), repeat ? 1 : 0);
 }

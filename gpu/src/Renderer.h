@@ -23,6 +23,7 @@
 #include "OffscreenTarget.h"
 #include "ParameterTextures.h"
 #include "RawBtfTextures.h"
+#include "SynthesisTexture.h"
 #include "lobe/gpu/Camera.h"
 #include "lobe/gpu/RenderTypes.h"
 
@@ -32,7 +33,12 @@ class Renderer {
  public:
   static constexpr int kMaxLights = kMaxDirectionalLights;
   // Either source may be null; rendering a mode without its source throws GpuError.
-  Renderer(GlContext& context, const ParameterTextures* parameters, const RawBtfTextures* raw);
+  // With `synthesis` (section 6.3's coordinate map S), the parameter modes render a
+  // surface of S's size read through S: uv spans the surface, a slice at S's size is
+  // one pixel per surface texel, and a scene's uvTiling repeats the surface. Raw data
+  // is not read through S (GpuError).
+  Renderer(GlContext& context, const ParameterTextures* parameters, const RawBtfTextures* raw,
+           const SynthesisTexture* synthesis = nullptr);
   ~Renderer();
 
   // rho(l, v) over the whole texture (uv in [0, 1]^2, clamped at the edges) at the
@@ -58,6 +64,7 @@ class Renderer {
   GlContext& context_;
   const ParameterTextures* parameters_;
   const RawBtfTextures* raw_;
+  const SynthesisTexture* synthesis_;
   std::map<std::pair<bool, int>, GlProgram> programs_;
   GlVertexArray emptyVao_;  // core profile draws need a vertex array, even without attributes
   GlBuffer sceneBlock_;

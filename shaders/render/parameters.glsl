@@ -45,16 +45,6 @@ vec4 sampleParameter(sampler2DArray s, vec3 uvLayer) {
   return btfLod < 0.0 ? texture(s, uvLayer) : textureLod(s, uvLayer, btfLod);
 }
 
-// Filter-then-reconstruct: the hardware's trilinear blend of the parameters at uv.
-void loadFilteredParameters(vec2 uv) {
-  for (int j = 0; j < LOBE_J; ++j) texelMu[j] = sampleParameter(srbfMuTexture, vec3(uv, j)).rgb;
-  for (int i = 0; i < LOBE_J * LOBE_NP; ++i)
-    texelCentre[i] = sampleParameter(srbfCentreTexture, vec3(uv, i));
-  for (int m = 0; m < LOBE_ALPHA_LAYERS; ++m)
-    texelAlpha[m] = sampleParameter(srbfAlphaTexture, vec3(uv, m));
-  normaliseCentres();
-}
-
 // One stored texel of one mip level, exactly.
 void loadTexelParameters(ivec2 texel, int level) {
   for (int j = 0; j < LOBE_J; ++j) texelMu[j] = texelFetch(srbfMuTexture, ivec3(texel, j), level).rgb;
@@ -78,17 +68,14 @@ ivec2 wrapTexel(ivec2 t, ivec2 size) {
   return btfRepeat ? ((t % size) + size) % size : clamp(t, ivec2(0), size - 1);
 }
 
-TrilinearTaps trilinearTaps(vec2 uv) {
-  int maxLevel = textureQueryLevels(srbfMuTexture) - 1;
-  // .x is the level the filter reads, already clamped to [0, maxLevel].
-  float lod = btfLod < 0.0 ? textureQueryLod(srbfMuTexture, uv).x
-                           : clamp(btfLod, 0.0, float(maxLevel));
+// GL's taps at level of detail lod over a chain whose mip m is max(1, size0 >> m).
+TrilinearTaps trilinearTapsAt(vec2 uv, float lod, int maxLevel, ivec2 size0) {
   int level0 = int(floor(lod));
   float f = lod - float(level0);
   TrilinearTaps taps;
   for (int i = 0; i < 2; ++i) {
     int level = min(level0 + i, maxLevel);
-    ivec2 size = textureSize(srbfMuTexture, level).xy;
+    ivec2 size = max(size0 >> level, ivec2(1));
     vec2 st = uv * vec2(size) - 0.5;
     ivec2 base = ivec2(floor(st));
     vec2 w = st - vec2(base);
@@ -103,3 +90,77 @@ TrilinearTaps trilinearTaps(vec2 uv) {
   }
   return taps;
 }
+
+#if LOBE_SYNTHESIS
+// Section 6.3's coordinate map S (gpu/src/SynthesisTexture.h): uv spans the
+// synthesized surface, whose texel p of mip m shows the sample texel S_m(p) of
+// the parameters' mip m. The level of detail comes from the surface coordinates
+// (GL's formula on uv's derivatives in surface texels), never from S, whose jumps
+// at seams would pick coarse mips there; the 8 trilinear taps are surface texels,
+// each read through S, so the filter blends the surface's synthesized neighbours.
+layout(binding = LOBE_UNIT_SYNTHESIS) uniform usampler2D synthesisMap;
+
+// The level of detail of the surface (GL's formula), clamped to [0, maxLevel].
+float synthesisLod(vec2 uv, int maxLevel) {
+  vec2 t = uv * vec2(textureSize(synthesisMap, 0));
+  vec2 dx = dFdx(t), dy = dFdy(t);
+  float lod = btfLod < 0.0 ? 0.5 * log2(max(max(dot(dx, dx), dot(dy, dy)), 1e-12)) : btfLod;
+  return clamp(lod, 0.0, float(maxLevel));
+}
+
+TrilinearTaps trilinearTaps(vec2 uv) {
+  int maxLevel = min(textureQueryLevels(synthesisMap), textureQueryLevels(srbfMuTexture)) - 1;
+  ivec2 size0 = textureSize(synthesisMap, 0);
+  TrilinearTaps taps = trilinearTapsAt(uv, synthesisLod(uv, maxLevel), maxLevel, size0);
+  for (int k = 0; k < 8; ++k)
+    taps.texel[k] = ivec2(texelFetch(synthesisMap, taps.texel[k], taps.level[k]).xy);
+  return taps;
+}
+
+// Filter-then-reconstruct through S: the hardware cannot filter across S's seams, so
+// the parameters are blended here, bilinearly across the surface's synthesized
+// neighbours at the mip nearest the surface's level of detail (GL's
+// LINEAR_MIPMAP_NEAREST: 4 exact fetches per layer; the trilinear 8 would cost
+// about 1.5 times the plain frame on llvmpipe, which runs both sides of any branch,
+// docs/BENCHMARKS.md), then rho^ once per light. Reconstruct-then-filter through S
+// reads all 8 trilinear taps.
+void loadFilteredParameters(vec2 uv) {
+  int maxLevel = min(textureQueryLevels(synthesisMap), textureQueryLevels(srbfMuTexture)) - 1;
+  ivec2 size0 = textureSize(synthesisMap, 0);
+  float lod = synthesisLod(uv, maxLevel);
+  // A whole level, one tap set: the taps of levels[0] with weight 1.
+  TrilinearTaps taps = trilinearTapsAt(uv, floor(lod + 0.5), maxLevel, size0);
+  for (int j = 0; j < LOBE_J; ++j) texelMu[j] = vec3(0.0);
+  for (int i = 0; i < LOBE_J * LOBE_NP; ++i) texelCentre[i] = vec4(0.0);
+  for (int m = 0; m < LOBE_ALPHA_LAYERS; ++m) texelAlpha[m] = vec4(0.0);
+  for (int k = 0; k < 4; ++k) {
+    float w = taps.weight[k];
+    int level = taps.level[k];
+    ivec2 p = ivec2(texelFetch(synthesisMap, taps.texel[k], level).xy);
+    for (int j = 0; j < LOBE_J; ++j) texelMu[j] += w * texelFetch(srbfMuTexture, ivec3(p, j), level).rgb;
+    for (int i = 0; i < LOBE_J * LOBE_NP; ++i)
+      texelCentre[i] += w * texelFetch(srbfCentreTexture, ivec3(p, i), level);
+    for (int m = 0; m < LOBE_ALPHA_LAYERS; ++m)
+      texelAlpha[m] += w * texelFetch(srbfAlphaTexture, ivec3(p, m), level);
+  }
+  normaliseCentres();
+}
+#else
+TrilinearTaps trilinearTaps(vec2 uv) {
+  int maxLevel = textureQueryLevels(srbfMuTexture) - 1;
+  // .x is the level the filter reads, already clamped to [0, maxLevel].
+  float lod = btfLod < 0.0 ? textureQueryLod(srbfMuTexture, uv).x
+                           : clamp(btfLod, 0.0, float(maxLevel));
+  return trilinearTapsAt(uv, lod, maxLevel, textureSize(srbfMuTexture, 0).xy);
+}
+
+// Filter-then-reconstruct: the hardware's trilinear blend of the parameters at uv.
+void loadFilteredParameters(vec2 uv) {
+  for (int j = 0; j < LOBE_J; ++j) texelMu[j] = sampleParameter(srbfMuTexture, vec3(uv, j)).rgb;
+  for (int i = 0; i < LOBE_J * LOBE_NP; ++i)
+    texelCentre[i] = sampleParameter(srbfCentreTexture, vec3(uv, i));
+  for (int m = 0; m < LOBE_ALPHA_LAYERS; ++m)
+    texelAlpha[m] = sampleParameter(srbfAlphaTexture, vec3(uv, m));
+  normaliseCentres();
+}
+#endif

@@ -38,6 +38,7 @@
 #include "lobe/io/BtfSource.h"
 #include "lobe/model/SrbfReference.h"
 #include "lobe/project/Project.h"
+#include "lobe/synth/CoordinateSynthesis.h"
 
 namespace lobe::gpu {
 namespace {
@@ -795,6 +796,91 @@ TEST_F(RenderCli, BadScenesAndUsageExitWithCode2NamingTheProblem) {
             2);
   EXPECT_EQ(lobe("render " + p + " --scene " + path("ok.json") + " --light 1,2 -o x.exr").code, 2);
   EXPECT_EQ(lobe("render " + path("missing.lobe") + " --light 10,0 --view 0,0 -o x.exr").code, 2);
+}
+
+// ---- section 6.3's coordinate map S --------------------------------------------------
+
+// The surface through S is made of the sample's texels only: at one pixel per
+// surface texel, a measured pair's slice through S shows at every pixel exactly
+// the pixel of the sample's own slice at S's texel (the same stored parameters,
+// the same evaluation: no blend, since the trilinear weights are 1 and 0 at texel
+// centres), and a minified surface stays finite and in the sample's range.
+TEST_F(RenderCli, SynthesizedSlicesAreBuiltFromTheSamplesTexelsOnly) {
+  const std::string common = path("p.lobe") + " --light 30,60 --view 45,40";  // a UBO2003 pair
+  ASSERT_EQ(lobe("render " + common + " -o " + path("sample.exr")).code, 0);
+  const CliResult r = lobe("render " + common + " --synthesize 96x80 -o " + path("surface.exr"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  int sw = 0, sh = 0, w = 0, h = 0;
+  const std::vector<float> sample = readImage(path("sample.exr"), sw, sh);
+  const std::vector<float> surface = readImage(path("surface.exr"), w, h);
+  ASSERT_EQ(w, 96);
+  ASSERT_EQ(h, 80);
+  // The same map, rebuilt here as the CLI builds it.
+  const Project project = loadProject(path("p.lobe"));
+  const ParameterMips mips = ParameterMips::fromProject(project);
+  synth::SynthesisSettings settings;
+  settings.width = 96;
+  settings.height = 80;
+  const synth::CoordinateMap map = synth::synthesizeCoordinates(
+      synth::appearanceFeatures(mips.layout(), 32, 32, mips.mip(0).params.data()), settings);
+  int exact = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = (std::size_t(y) * w + x) * 3;
+      const std::size_t j = (std::size_t(map.y(x, y)) * sw + map.x(x, y)) * 3;
+      bool same = true;
+      for (int c = 0; c < 3; ++c) same = same && surface[i + c] == sample[j + c];
+      exact += same;
+    }
+  EXPECT_EQ(exact, w * h) << "pixels equal to their sample texel's";
+  // Not the sample tiled: S moves texels.
+  const CliResult t = lobe("render " + common + " --tile 96x80 -o " + path("tiled.exr"));
+  ASSERT_EQ(t.code, 0) << t.err;
+  const std::vector<float> tiled = readImage(path("tiled.exr"), w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c)
+        ASSERT_EQ(tiled[(std::size_t(y) * w + x) * 3 + c],
+                  sample[(std::size_t(y % 32) * 32 + x % 32) * 3 + c]);
+  EXPECT_NE(tiled, surface);
+  // Minified (2.4 surface texels per pixel) and in a scene: finite, within the sample's range.
+  float hi = 0.0f;
+  for (float v : sample) hi = std::max(hi, v);
+  ASSERT_EQ(
+      lobe("render " + common + " --synthesize 96x80 --size 40x33 -o " + path("small.exr")).code,
+      0);
+  for (float v : readImage(path("small.exr"), w, h)) {
+    ASSERT_TRUE(std::isfinite(v));
+    EXPECT_LE(v, hi * 1.001f);
+  }
+  writeFile("plane.json", R"({"mesh": "plane", "tiling": 2, "size": [64, 48]})");
+  const CliResult scene = lobe("render " + path("p.lobe") + " --scene " + path("plane.json") +
+                               " --synthesize 64x64 -o " + path("scene.exr"));
+  ASSERT_EQ(scene.code, 0) << scene.err;
+  for (float v : readImage(path("scene.exr"), w, h)) ASSERT_TRUE(std::isfinite(v));
+}
+
+TEST_F(RenderCli, BadSynthesisFlagsExitWithCode2InOneLine) {
+  const std::string p = path("p.lobe") + " --light 10,0 --view 0,0 ";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--synthesize 0x5", "--synthesize expects WxH (1..16384 each), got '0x5'"},
+      {"--synthesize 64", "--synthesize expects WxH"},
+      {"--synthesize 20000x4", "--synthesize expects WxH"},
+      {"--tile 4x-1", "--tile expects WxH"},
+      {"--synthesize 8x8 --tile 8x8", "not both"},
+      {"--synthesize 8x8 --seed x", "--seed expects a non-negative integer"},
+      {"--seed 3", "--seed needs --synthesize"},
+      {"--synthesize 8x8 --backend cpu", "--backend gl"},
+      {"--synthesize 8x8 --mode raw", "not --mode raw"},
+      {"--synthesize 8x8 --level 2", "leave out --level"},
+  };
+  for (const auto& [flags, message] : cases) {
+    const CliResult r = lobe("render " + p + flags + " -o " + path("x.exr"));
+    EXPECT_EQ(r.code, 2) << flags;
+    EXPECT_NE(r.err.find(message), std::string::npos) << flags << " -> " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(path("x.exr")));
+  }
 }
 
 }  // namespace

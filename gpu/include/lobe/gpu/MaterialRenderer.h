@@ -19,6 +19,7 @@
 #include "lobe/gpu/Mesh.h"
 #include "lobe/gpu/ParameterMips.h"
 #include "lobe/gpu/RenderTypes.h"
+#include "lobe/synth/CoordinateSynthesis.h"
 
 namespace lobe::io {
 class BtfSource;
@@ -60,6 +61,12 @@ class MaterialRenderer {
   void setMeasured(const io::BtfSource& source);
   void setMeasured(const MeasuredData& data);
   void clearMeasured();
+  // Section 6.3's coordinate map S (kept, and uploaded again with new parameters):
+  // renderSlice and renderScene then draw the surface S covers, reading the
+  // parameters through S (gpu/src/Renderer.h); nullptr goes back to the sample.
+  // RawData scenes then tile the measured sample at the same texel density.
+  void setSynthesis(const synth::CoordinateMap* map);
+  bool hasSynthesis() const;
   bool hasParameters() const;
   bool hasMeasured() const;
   // The mesh of renderScene (uploaded now).
