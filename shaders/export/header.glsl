@@ -13,6 +13,7 @@
 precision highp float;
 precision highp int;
 precision highp sampler2DArray;
+precision highp sampler2D;
 #endif
 
 #ifdef VULKAN
@@ -36,6 +37,13 @@ LOBE_UNIFORM(1) sampler2DArray lobeCentres;
 #if LOBE_HAS_ALPHAS
 LOBE_UNIFORM(2) sampler2DArray lobeAlphas;
 #endif
+#if LOBE_SYNTHESIS
+// Section 6.3's coordinate map S (textures/synthesis.exr): read unfiltered.
+LOBE_UNIFORM(3) sampler2D lobeSynthesis;
+#endif
+#define LOBE_STATIC
+#define LOBE_FETCH_AT(tex, texel, layer, level) texelFetch(tex, ivec3(texel, layer), level)
+#define LOBE_SYNTHESIS_AT(texel, level) texelFetch(lobeSynthesis, texel, level).xy
 
 // One texel's stored layers, fetched once by LOBE_FETCH_TEXEL at the entry point
 // (uniform control flow: the implicit derivatives pick the mip) and read by the

@@ -13,6 +13,11 @@
 #define inversesqrt rsqrt
 #define mix lerp
 #define fract frac
+#define dFdx ddx
+#define dFdy ddy
+#define LOBE_STATIC static
+#define LOBE_FETCH_AT(tex, texel, layer, level) tex.Load(int4(texel, layer, level))
+#define LOBE_SYNTHESIS_AT(texel, level) lobeSynthesis.Load(int3(texel, level)).xy
 
 #ifndef LOBE_NO_TEXTURE_DECLARATIONS
 #if LOBE_HAS_COEFFICIENTS
@@ -25,6 +30,9 @@ Texture2DArray lobeCentres;
 Texture2DArray lobeAlphas;
 #endif
 SamplerState lobeSampler;  // trilinear, wrap (tiling) or clamp (one sample)
+#if LOBE_SYNTHESIS
+Texture2D<float2> lobeSynthesis;  // section 6.3's coordinate map S, read with Load
+#endif
 #endif
 
 // One texel's stored layers, fetched once by LOBE_FETCH_TEXEL at the entry point

@@ -131,6 +131,13 @@ TEST(SceneProfile, ReadsEveryKey) {
   EXPECT_EQ(q.finestMipNeeded(), 1);
   q.maxTexelDensity = 4.0;  // magnified: the finest mip
   EXPECT_EQ(q.finestMipNeeded(), 0);
+  // A synthesized size implies a surface larger than the sample.
+  const SceneProfile s = parseSceneProfile(
+      writeProfile("synthesis", R"({"synthesis_size": [96, 64], "synthesis_seed": 7})"));
+  EXPECT_TRUE(s.surfaceLargerThanSample);
+  EXPECT_EQ(s.synthesisWidth, 96);
+  EXPECT_EQ(s.synthesisHeight, 64);
+  EXPECT_EQ(s.synthesisSeed, 7u);
 }
 
 TEST(SceneProfile, BadKeysAndValuesNameTheFileAndKey) {
@@ -140,7 +147,11 @@ TEST(SceneProfile, BadKeysAndValuesNameTheFileAndKey) {
       {R"({"max_texel_density": 0})", "max_texel_density"},
       {R"({"lights": 9})", "lights"},
       {R"({"precision": "double"})", "precision"},
-      {R"({"surface_larger_than_sample": 1})", "surface_larger_than_sample"}};
+      {R"({"surface_larger_than_sample": 1})", "surface_larger_than_sample"},
+      {R"({"synthesis_size": [0, 64]})", "synthesis_size"},
+      {R"({"synthesis_size": [64]})", "synthesis_size"},
+      {R"({"synthesis_size": [64, 64], "surface_larger_than_sample": false})", "synthesis_size"},
+      {R"({"synthesis_seed": -3})", "synthesis_seed"}};
   int i = 0;
   for (const auto& [text, key] : bad) {
     const std::string path = writeProfile("bad" + std::to_string(i++), text);

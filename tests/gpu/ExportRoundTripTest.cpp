@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "OffscreenTarget.h"
 #include "ParameterTextures.h"
 #include "Renderer.h"
+#include "SynthesisTexture.h"
 #include "lobe/btf/Sampling.h"
 #include "lobe/export/ExportImporter.h"
 #include "lobe/export/Exporter.h"
@@ -107,6 +109,14 @@ exports::ExportReport exportTo(const Project& p, const fs::path& dir,
   return exports::exportProject(p, o);
 }
 
+// A profile with a budget of 0.5 %, the tests' common start.
+exports::SceneProfile budgetScene() {
+  exports::SceneProfile scene;
+  scene.path = "test-scene.json";
+  scene.errorBudgetPercent = 0.5;
+  return scene;
+}
+
 ParameterMips importedMips(const exports::ImportedExport& in) {
   std::vector<ParameterMip> levels;
   for (const exports::ExportLevel& l : in.levels) levels.push_back({l.width, l.height, l.params});
@@ -122,10 +132,14 @@ std::vector<std::pair<Vector3f, Vector3f>> slicePairs() {
   return pairs;
 }
 
-// Texel-exact slices (nearest filter, one mip) of `mips` at `lod`, size w x h.
-std::vector<std::vector<float>> slices(const ParameterMips& mips, int w, int h, float lod) {
+// Texel-exact slices (nearest filter, one mip) of `mips` at `lod`, size w x h; through
+// section 6.3's coordinate map S where `map` is given.
+std::vector<std::vector<float>> slices(const ParameterMips& mips, int w, int h, float lod,
+                                       const synth::CoordinateMap* map = nullptr) {
   ParameterTextures textures(context(), mips);
-  Renderer renderer(context(), &textures, nullptr);
+  std::optional<SynthesisTexture> synthesis;
+  if (map) synthesis.emplace(context(), *map, mips.count());
+  Renderer renderer(context(), &textures, nullptr, synthesis ? &*synthesis : nullptr);
   OffscreenTarget target(context(), w, h);
   RenderOptions options;
   options.filter = TextureFilter::Nearest;
@@ -164,9 +178,7 @@ TEST(ExportRoundTrip, FullExrExportRendersLikeTheProjectToHalfPrecision) {
 TEST(ExportRoundTrip, PrunedExportRendersWithinTheBudget) {
   const Project project = prunableProject();
   const fs::path dir = freshDir("pruned");
-  exports::SceneProfile scene;
-  scene.path = "test-scene.json";
-  scene.errorBudgetPercent = 0.5;
+  exports::SceneProfile scene = budgetScene();
   scene.maxTexelDensity = 0.5;  // mip 1 and coarser
   const exports::ExportReport report = exportTo(project, dir, scene);
   const exports::ImportedExport in = exports::importExport(dir.string());
@@ -218,18 +230,14 @@ std::string slurp(const fs::path& p) {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
-TEST(ExportShader, GeneratedGlslCompilesAndMatchesTheRenderer) {
+// Slices of the generated GLSL of the export in `dir` (read back as `in`) at w x h,
+// one per slicePairs(), the arrays uploaded as the manifest lays them out and, where
+// the export has one, section 6.3's coordinate map S with its mips.
+std::vector<std::vector<float>> generatedSlices(const fs::path& dir,
+                                                const exports::ImportedExport& in, int w, int h) {
   GlContext& ctx = context();
-  const Project project = prunableProject();
-  const fs::path dir = freshDir("glsl");
-  exports::SceneProfile scene;
-  scene.path = "test-scene.json";
-  scene.errorBudgetPercent = 0.5;
-  exportTo(project, dir, scene);
-  const exports::ImportedExport in = exports::importExport(dir.string());
   const std::string generated = slurp(dir / "shaders/lobe_srbf.glsl");
-  ASSERT_NE(generated.find("lobeReconstruct"), std::string::npos);
-
+  EXPECT_NE(generated.find("lobeReconstruct"), std::string::npos);
   const std::string vert = "#version 430 core\n" + embeddedShaderSource("render/slice.vert");
   const std::string frag = "#version 430 core\n" + generated +
                            "\nuniform vec3 sliceLight;\nuniform vec3 sliceView;\nuniform vec2 "
@@ -243,7 +251,7 @@ TEST(ExportShader, GeneratedGlslCompilesAndMatchesTheRenderer) {
   glLinkProgram(program);
   GLint linked = 0;
   glGetProgramiv(program, GL_LINK_STATUS, &linked);
-  ASSERT_TRUE(linked);
+  EXPECT_TRUE(linked);
 
   // The exported arrays as GL texture arrays, layers and channels as the manifest says.
   const auto& m = in.manifest;
@@ -283,7 +291,24 @@ TEST(ExportShader, GeneratedGlslCompilesAndMatchesTheRenderer) {
     glUseProgram(program);
     glUniform1i(glGetUniformLocation(program, uniforms[c]), c);
   }
-  const int w = in.levels[0].width, h = in.levels[0].height;
+  GLuint synthesisTexture = 0;
+  if (in.synthesis) {  // S as the engine would hold it: RG float, every mip, unfiltered
+    const std::vector<synth::CoordinateMap> mips =
+        synth::coordinateMips(*in.synthesis, m["texture_synthesis"]["mips"].get<int>());
+    glGenTextures(1, &synthesisTexture);
+    glActiveTexture(GL_TEXTURE3);
+    glBindTexture(GL_TEXTURE_2D, synthesisTexture);
+    glTexStorage2D(GL_TEXTURE_2D, GLsizei(mips.size()), GL_RG32F, mips[0].width, mips[0].height);
+    for (std::size_t mip = 0; mip < mips.size(); ++mip) {
+      const std::vector<float> xy(mips[mip].xy.begin(), mips[mip].xy.end());
+      glTexSubImage2D(GL_TEXTURE_2D, GLint(mip), 0, 0, mips[mip].width, mips[mip].height, GL_RG,
+                      GL_FLOAT, xy.data());
+    }
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST_MIPMAP_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glUseProgram(program);
+    glUniform1i(glGetUniformLocation(program, "lobeSynthesis"), 3);
+  }
   OffscreenTarget target(ctx, w, h);
   GLuint vao = 0;
   glGenVertexArrays(1, &vao);
@@ -295,6 +320,8 @@ TEST(ExportShader, GeneratedGlslCompilesAndMatchesTheRenderer) {
       glActiveTexture(GLenum(GL_TEXTURE0 + c));
       glBindTexture(GL_TEXTURE_2D_ARRAY, tex[c]);
     }
+    glActiveTexture(GL_TEXTURE3);
+    glBindTexture(GL_TEXTURE_2D, synthesisTexture);
     glUniform3f(glGetUniformLocation(program, "sliceLight"), l.x(), l.y(), l.z());
     glUniform3f(glGetUniformLocation(program, "sliceView"), v.x(), v.y(), v.z());
     glUniform2f(glGetUniformLocation(program, "sliceSize"), float(w), float(h));
@@ -307,21 +334,64 @@ TEST(ExportShader, GeneratedGlslCompilesAndMatchesTheRenderer) {
   checkGlError("generated export shader");
   glDeleteVertexArrays(1, &vao);
   glDeleteTextures(3, tex);
+  glDeleteTextures(1, &synthesisTexture);
   glDeleteProgram(program);
   glDeleteShader(vs);
   glDeleteShader(fs_);
+  return generatedSlices;
+}
 
-  // The renderer on the same numbers (ParameterMips re-rounds to half: they are half).
-  const auto reference = slices(uploaded, w, h, 0.0f);
+// The generated shader's slices equal the renderer's on the same numbers.
+void expectSameSlices(const std::vector<std::vector<float>>& reference,
+                      const std::vector<std::vector<float>>& generated) {
+  ASSERT_EQ(reference.size(), generated.size());
   double worst = 0.0, peak = 0.0;
   for (std::size_t s = 0; s < reference.size(); ++s)
     for (std::size_t i = 0; i < reference[s].size(); ++i) {
       peak = std::max(peak, double(std::abs(reference[s][i])));
       const double tol = 1e-4 * std::abs(reference[s][i]) + 1e-6;
-      worst = std::max(worst, std::abs(double(reference[s][i]) - generatedSlices[s][i]) / tol);
+      worst = std::max(worst, std::abs(double(reference[s][i]) - generated[s][i]) / tol);
     }
   EXPECT_GT(peak, 0.1);
   EXPECT_LE(worst, 1.0);
+}
+
+TEST(ExportShader, GeneratedGlslCompilesAndMatchesTheRenderer) {
+  const Project project = prunableProject();
+  const fs::path dir = freshDir("glsl");
+  exports::SceneProfile scene = budgetScene();
+  exportTo(project, dir, scene);
+  const exports::ImportedExport in = exports::importExport(dir.string());
+  EXPECT_FALSE(in.synthesis);
+  const int w = in.levels[0].width, h = in.levels[0].height;
+  // The renderer on the same numbers (ParameterMips re-rounds to half: they are half).
+  expectSameSlices(slices(importedMips(in), w, h, 0.0f), generatedSlices(dir, in, w, h));
+  fs::remove_all(dir);
+}
+
+// Section 6.3's coordinate map S: the export writes it, the generated GLSL reads the
+// arrays through it, and at one pixel per surface texel and minified (the level of
+// detail from the surface, the taps blended across synthesized neighbours) it
+// renders what the renderer renders through the same S.
+TEST(ExportShader, GeneratedGlslReadsThroughTheSynthesisMapLikeTheRenderer) {
+  const Project project = prunableProject();
+  const fs::path dir = freshDir("glsl-synthesis");
+  exports::SceneProfile scene = budgetScene();
+  scene.surfaceLargerThanSample = true;
+  scene.synthesisWidth = 40;
+  scene.synthesisHeight = 24;
+  exportTo(project, dir, scene);
+  const exports::ImportedExport in = exports::importExport(dir.string());
+  ASSERT_TRUE(in.synthesis);
+  EXPECT_EQ(in.synthesis->width, 40);
+  EXPECT_EQ(in.synthesis->height, 24);
+  EXPECT_EQ(in.synthesis->sampleWidth, in.levels[0].width);
+  const ParameterMips uploaded = importedMips(in);
+  expectSameSlices(slices(uploaded, 40, 24, 0.0f, &*in.synthesis),
+                   generatedSlices(dir, in, 40, 24));
+  // 40 x 24 surface texels on 20 x 12 pixels: lod 1 from the surface's derivatives.
+  expectSameSlices(slices(uploaded, 20, 12, 1.0f, &*in.synthesis),
+                   generatedSlices(dir, in, 20, 12));
   fs::remove_all(dir);
 }
 

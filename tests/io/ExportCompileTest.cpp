@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
@@ -35,7 +37,8 @@ const std::vector<std::string> kPresets = {"exr", "gltf", "unity", "unreal", "go
 const std::vector<std::pair<std::string, std::string>> kProfiles = {
     {"full", ""},
     {"lights2", R"({"error_budget_percent": 0.5, "lights": 2})"},
-    {"coarse", R"({"error_budget_percent": 5, "max_texel_density": 0.5})"}};
+    {"coarse", R"({"error_budget_percent": 5, "max_texel_density": 0.5})"},
+    {"synthesis", R"({"surface_larger_than_sample": true, "lights": 2})"}};
 
 class ExportCompile : public lobe::testing::CliSuiteTest<ExportCompile> {
  protected:
@@ -288,7 +291,7 @@ std::string godotAsGlsl(std::string s) {
   std::istringstream in(s);
   for (std::string line; std::getline(in, line);) {
     std::smatch m;
-    if (std::regex_match(line, m, std::regex(R"(uniform (sampler2DArray) (\w+)\s*:.*;)")))
+    if (std::regex_match(line, m, std::regex(R"(uniform (sampler2DArray|sampler2D) (\w+)\s*:.*;)")))
       line = "layout(set = 0, binding = " + std::to_string(binding++) + ") uniform " + m[1].str() +
              " " + m[2].str() + ";";
     else if (std::regex_match(line, m, std::regex(R"(uniform (\w+ \w+ = .*;.*))")))
@@ -335,6 +338,32 @@ TEST_F(ExportCompile, ParameterFetchesHappenOnlyAtTheEntryPoint) {
       EXPECT_GT(s.find("LOBE_FETCH_TEXEL(uv);", accessors), entry) << file;
     }
   }
+}
+
+// Section 6.3's coordinate map S: written with its mips, documented in the manifest,
+// and read by the GLSL, HLSL and Godot shaders (compiled above with every profile).
+TEST_F(ExportCompile, SynthesisProfileWritesTheMapAndShadersReadThroughIt) {
+  for (const std::string& preset : kPresets) {
+    SCOPED_TRACE(preset);
+    const fs::path dir = dirOf(preset, "synthesis");
+    const auto manifest = nlohmann::json::parse(slurp(dir / "manifest.json"));
+    const auto& t = manifest["texture_synthesis"];
+    EXPECT_EQ(t["requested"], true);
+    EXPECT_EQ(t["implemented"], true);
+    EXPECT_EQ(t["width"], 16);  // 4 x the 4 x 4 sample
+    EXPECT_EQ(t["mips"], 5);
+    EXPECT_TRUE(fs::exists(dir / t["file"].get<std::string>()));
+    EXPECT_NE(slurp(dir / "shaders/lobe_srbf.glsl").find("#define LOBE_SYNTHESIS 1"),
+              std::string::npos);
+    EXPECT_NE(slurp(dir / "shaders/lobe_srbf.hlsl").find("#define LOBE_SYNTHESIS 1"),
+              std::string::npos);
+    const auto plain = nlohmann::json::parse(slurp(dirOf(preset, "full") / "manifest.json"));
+    EXPECT_EQ(plain["texture_synthesis"]["requested"], false);
+    EXPECT_FALSE(fs::exists(dirOf(preset, "full") / "textures/synthesis.exr"));
+  }
+  EXPECT_NE(slurp(dirOf("godot", "synthesis") / "shaders/lobe_srbf.gdshader")
+                .find("#define LOBE_SYNTHESIS 1"),
+            std::string::npos);
 }
 
 // The import scripts, as far as this machine can check them: the C# against a stub

@@ -101,6 +101,32 @@ ImportedExport importExport(const std::string& dirName) {
       }
       out.levels.push_back(std::move(level));
     }
+    // Section 6.3's coordinate map S, mip 0 (the coarser mips follow from it:
+    // synth::coordinateMips).
+    const json& synthesis = m.value("texture_synthesis", json::object());
+    if (synthesis.value("requested", false) && synthesis.value("implemented", false)) {
+      const Image im = readLevel(dir / synthesis.at("file").get<std::string>(), 0);
+      synth::CoordinateMap map;
+      map.width = im.width;
+      map.height = im.height;
+      map.sampleWidth = synthesis.at("sample_width").get<int>();
+      map.sampleHeight = synthesis.at("sample_height").get<int>();
+      map.periodic = synthesis.value("periodic", true);
+      const std::size_t nch = im.channel.size();
+      for (std::size_t t = 0; t < std::size_t(im.width) * std::size_t(im.height); ++t)
+        for (const char* name : {"S.x", "S.y"}) {
+          const auto ch = im.channel.find(name);
+          if (ch == im.channel.end())
+            throw InputError(synthesis.at("file").get<std::string>() + ": no channel " + name);
+          const float v = im.px[t * nch + std::size_t(ch->second)];
+          const int limit = name[2] == 'x' ? map.sampleWidth : map.sampleHeight;
+          if (!(v >= 0.0f && v < float(limit)))
+            throw InputError(synthesis.at("file").get<std::string>() + ": " + name +
+                             " outside the sample");
+          map.xy.push_back(std::uint16_t(v));
+        }
+      out.synthesis = std::move(map);
+    }
   } catch (const json::exception& e) {
     throw InputError(manifestPath.string() + ": " + e.what());
   }

@@ -92,13 +92,6 @@ json manifestOf(const ExportModel& m, const json& arrays, const ExportOptions& o
                  {"exponent_max", model::kExponentMax},
                  {"centre_norm_min", model::kCentreNormMin}};
   j["lights"] = lights;
-  const bool synth = options.scene && options.scene->surfaceLargerThanSample;
-  j["texture_synthesis"] = {
-      {"requested", synth},
-      {"implemented", false},
-      {"note",
-       "section 6.3's coordinate map S (Lefebvre & Hoppe 2006) is not implemented; tile "
-       "the sample (repeat wrapping) instead"}};
   j["shaders"] = {{"glsl", "shaders/lobe_srbf.glsl"}, {"hlsl", "shaders/lobe_srbf.hlsl"}};
   if (options.scene) j["scene_profile"] = toJson(*options.scene);
   return j;

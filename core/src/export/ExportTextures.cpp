@@ -58,9 +58,12 @@ std::vector<float> slotImage(const ExportModel& m, const ExportLevel& l,
   return px;
 }
 
+}  // namespace
+
 void writeExr(const fs::path& path, const std::vector<std::vector<float>>& levels,
               const std::vector<std::pair<int, int>>& sizes, const std::vector<std::string>& names,
-              OIIO::TypeDesc format, bool mipmap) {
+              bool half, bool mipmap) {
+  const auto format = half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT;
   auto out = OIIO::ImageOutput::create(path.string());
   if (!out) throw WorkError(path.string() + ": cannot write EXR (" + OIIO::geterror() + ")");
   for (std::size_t m = 0; m < levels.size(); ++m) {
@@ -83,13 +86,11 @@ void writeExr(const fs::path& path, const std::vector<std::vector<float>>& level
     throw WorkError(path.string() + ": cannot write EXR (" + out->geterror() + ")");
 }
 
-}  // namespace
-
 json writeTextureArrays(const ExportModel& m, const fs::path& dir,
                         std::vector<std::string>& files) {
   const std::vector<int> param = slotParameter(m);
   const bool mipmap = completeChain(m);
-  const auto format = m.precision == Precision::Half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT;
+  const bool half = m.precision == Precision::Half;
   std::error_code ec;
   fs::create_directories(dir / "textures", ec);
   if (ec) throw WorkError((dir / "textures").string() + ": cannot create (" + ec.message() + ")");
@@ -116,13 +117,13 @@ json writeTextureArrays(const ExportModel& m, const fs::path& dir,
     json fileList = json::array();
     const std::string base = std::string("textures/") + toString(cat);
     if (mipmap) {
-      writeExr(dir / (base + ".exr"), images, sizes, names, format, true);
+      writeExr(dir / (base + ".exr"), images, sizes, names, half, true);
       files.push_back(base + ".exr");
       fileList.push_back(base + ".exr");
     } else {
       for (std::size_t i = 0; i < images.size(); ++i) {
         const std::string rel = base + "_mip" + std::to_string(i) + ".exr";
-        writeExr(dir / rel, {images[i]}, {sizes[i]}, names, format, false);
+        writeExr(dir / rel, {images[i]}, {sizes[i]}, names, half, false);
         files.push_back(rel);
         fileList.push_back(rel);
       }
@@ -139,7 +140,7 @@ json writeTextureArrays(const ExportModel& m, const fs::path& dir,
 void writeAtlases(const ExportModel& m, const fs::path& dir, const std::string& sub,
                   std::vector<std::string>& files) {
   const std::vector<int> param = slotParameter(m);
-  const auto format = m.precision == Precision::Half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT;
+  const bool half = m.precision == Precision::Half;
   std::error_code ec;
   fs::create_directories(dir / sub, ec);
   for (int c = 0; c < kCategoryCount; ++c) {
@@ -159,7 +160,7 @@ void writeAtlases(const ExportModel& m, const fs::path& dir, const std::string& 
                 px[std::size_t(t) * std::size_t(4 * layers) + std::size_t(4 * layer + ch)];
       const std::string rel =
           sub + "/" + toString(Category(c)) + "_mip" + std::to_string(mip) + ".exr";
-      writeExr(dir / rel, {atlas}, {{l.width, l.height * layers}}, {"R", "G", "B", "A"}, format,
+      writeExr(dir / rel, {atlas}, {{l.width, l.height * layers}}, {"R", "G", "B", "A"}, half,
                false);
       files.push_back(rel);
     }

@@ -17,6 +17,12 @@ namespace lobe::exports {
 nlohmann::json writeTextureArrays(const ExportModel& m, const std::filesystem::path& dir,
                                   std::vector<std::string>& files);
 
+// One OpenEXR file of `names` channels, ZIP; with `mipmap`, tiled with every level
+// given (MIPMAP_LEVELS, round down: GL's chain). Values are written as `half` or float.
+void writeExr(const std::filesystem::path& path, const std::vector<std::vector<float>>& levels,
+              const std::vector<std::pair<int, int>>& sizes, const std::vector<std::string>& names,
+              bool half, bool mipmap);
+
 // Engine atlases under dir/sub: per category and mip one RGBA image, the layers stacked top to
 // bottom (Unity's and Godot's Texture2DArray import slices such images).
 void writeAtlases(const ExportModel& m, const std::filesystem::path& dir, const std::string& sub,

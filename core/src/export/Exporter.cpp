@@ -3,6 +3,7 @@
 
 #include "lobe/export/Exporter.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include "ExportInput.h"
 #include "ExportManifest.h"
 #include "ExportReadme.h"
+#include "ExportSynthesis.h"
 #include "ExportTemplates.h"
 #include "ExportTextures.h"
 #include "GltfWriter.h"
@@ -101,7 +103,11 @@ ExportReport exportProject(const Project& project, const ExportOptions& options)
   // The standard material any viewer or engine shows without the SRBF shader.
   const PbrFallback fallback = fitPbrFallback(full, targets);
   const std::vector<std::string> fallbackFiles = writePbrTextures(fallback, dir, report.files);
+  // Section 6.3's coordinate map S, where the profile asks for a larger surface.
+  const std::optional<synth::CoordinateMap> synthesis = exportSynthesis(model, full, options.scene);
+  const json synthesisJson = writeSynthesis(synthesis, model, dir, report.files);
   json manifest = manifestOf(model, arrays, options, L.J, lights);
+  manifest["texture_synthesis"] = synthesisJson;
   manifest["fallback"] = {{"material", "glTF 2.0 metallic-roughness"},
                           {"files", fallbackFiles},
                           {"width", fallback.width},
@@ -109,6 +115,11 @@ ExportReport exportProject(const Project& project, const ExportOptions& options)
   writeText(dir, "manifest.json", manifest.dump(2) + "\n", report.files);
   ShaderOptions so;
   so.maxLights = lights;
+  if (synthesis) {
+    so.surfaceWidth = synthesis->width;
+    so.surfaceHeight = synthesis->height;
+    so.synthesisMips = std::min(synthesisMipCount(*synthesis), int(model.levels.size()));
+  }
   so.language = ShaderLanguage::Glsl;
   writeText(dir, "shaders/lobe_srbf.glsl", generateShader(model, so, options.shaderSource),
             report.files);

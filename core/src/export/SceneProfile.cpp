@@ -32,16 +32,16 @@ int SceneProfile::finestMipNeeded() const {
 
 SceneProfile parseSceneProfile(const nlohmann::json& doc, const std::string& path) {
   if (!doc.is_object()) throw InputError(path + ": a scene profile must be a JSON object");
-  static const std::vector<std::string> known = {"max_texel_density", "error_budget_percent",
-                                                 "lights", "surface_larger_than_sample",
-                                                 "precision"};
+  static const std::vector<std::string> known = {
+      "max_texel_density", "error_budget_percent", "lights",   "surface_larger_than_sample",
+      "synthesis_size",    "synthesis_seed",       "precision"};
   SceneProfile p;
   p.path = path;
   for (const auto& [key, value] : doc.items()) {
     if (std::find(known.begin(), known.end(), key) == known.end())
       fail(path, key,
            "unknown key (known: max_texel_density, error_budget_percent, lights, "
-           "surface_larger_than_sample, precision)");
+           "surface_larger_than_sample, synthesis_size, synthesis_seed, precision)");
     if (key == "max_texel_density") {
       p.maxTexelDensity = number(value, path, key);
       if (p.maxTexelDensity <= 0) fail(path, key, "must be > 0 (screen pixels per texel)");
@@ -56,6 +56,16 @@ SceneProfile parseSceneProfile(const nlohmann::json& doc, const std::string& pat
     } else if (key == "surface_larger_than_sample") {
       if (!value.is_boolean()) fail(path, key, "expected true or false");
       p.surfaceLargerThanSample = value.get<bool>();
+    } else if (key == "synthesis_size") {
+      if (!value.is_array() || value.size() != 2 || !value[0].is_number_integer() ||
+          !value[1].is_number_integer() || value[0].get<long>() < 1 || value[1].get<long>() < 1 ||
+          value[0].get<long>() > 16384 || value[1].get<long>() > 16384)
+        fail(path, key, "expected [width, height], integers in 1..16384 (finest-level texels)");
+      p.synthesisWidth = value[0].get<int>();
+      p.synthesisHeight = value[1].get<int>();
+    } else if (key == "synthesis_seed") {
+      if (!value.is_number_unsigned()) fail(path, key, "expected a non-negative integer");
+      p.synthesisSeed = value.get<std::uint64_t>();
     } else if (key == "precision") {
       const std::string s = value.is_string() ? value.get<std::string>() : "";
       if (s == "half")
@@ -65,6 +75,11 @@ SceneProfile parseSceneProfile(const nlohmann::json& doc, const std::string& pat
       else
         fail(path, key, "must be \"half\" or \"float\"");
     }
+  }
+  if (p.synthesisWidth > 0) {
+    if (doc.contains("surface_larger_than_sample") && !p.surfaceLargerThanSample)
+      fail(path, "synthesis_size", "needs surface_larger_than_sample true (or left out)");
+    p.surfaceLargerThanSample = true;
   }
   return p;
 }
@@ -86,6 +101,8 @@ nlohmann::json toJson(const SceneProfile& p) {
           {"error_budget_percent", p.errorBudgetPercent},
           {"lights", p.lights},
           {"surface_larger_than_sample", p.surfaceLargerThanSample},
+          {"synthesis_size", {p.synthesisWidth, p.synthesisHeight}},
+          {"synthesis_seed", p.synthesisSeed},
           {"precision", toString(p.precision)}};
 }
 

@@ -4,10 +4,12 @@
 // rendered and compared with the project it came from (tests/gpu).
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "lobe/export/ExportModel.h"
+#include "lobe/synth/CoordinateSynthesis.h"
 
 namespace lobe::exports {
 
@@ -15,7 +17,8 @@ struct ImportedExport {
   nlohmann::json manifest;
   ParameterLayout layout;
   int firstMip = 0;
-  std::vector<ExportLevel> levels;  // finest first, layout.size() numbers per texel
+  std::vector<ExportLevel> levels;                // finest first, layout.size() numbers per texel
+  std::optional<synth::CoordinateMap> synthesis;  // section 6.3's S, where exported
 };
 
 // Throws InputError("<file>: <problem>") for a missing or inconsistent file.

@@ -3,6 +3,7 @@
 // to leave out what the scene does not need. Parsed from a JSON file whose keys are
 // all optional; unknown keys and bad values are InputError naming the file and key.
 
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -22,8 +23,13 @@ struct SceneProfile {
   // a profile, so a profile that leaves it out changes nothing.
   int lights = 8;
   // A surface larger than the sample wants the coordinate map S of section 6.3
-  // (texture synthesis): recorded in the manifest, not implemented.
+  // (texture synthesis, synth/CoordinateSynthesis.h): the export writes S for a
+  // surface of synthesisWidth x synthesisHeight finest-level texels (0: 4 x the
+  // exported sample each way), and its shaders read the arrays through it. A
+  // synthesized size implies surfaceLargerThanSample.
   bool surfaceLargerThanSample = false;
+  int synthesisWidth = 0, synthesisHeight = 0;
+  std::uint64_t synthesisSeed = 1;
   Precision precision = Precision::Half;
 
   // The first mip level the density needs (section 6.3: mips are pyramid levels):
@@ -32,7 +38,8 @@ struct SceneProfile {
 };
 
 // Throws InputError("<path>: <key>: <problem>") (unknown key, wrong type, negative
-// budget, density <= 0, lights outside 1..8, unknown precision) or
+// budget, density <= 0, lights outside 1..8, unknown precision, a synthesis size
+// outside 1..16384 or with surface_larger_than_sample false) or
 // InputError("<path>: <problem>") when the file is missing or not JSON.
 SceneProfile parseSceneProfile(const std::string& path);
 SceneProfile parseSceneProfile(const nlohmann::json& document, const std::string& path);

@@ -26,6 +26,10 @@ using ShaderSourceReader = std::function<std::string(std::string_view path)>;
 struct ShaderOptions {
   ShaderLanguage language = ShaderLanguage::Glsl;
   int maxLights = 8;  // the shading function's light loop
+  // Section 6.3's coordinate map S (docs/EXPORT.md, "Texture synthesis"): the
+  // surface's size in finest-level texels and the mips lookups may read (0: none,
+  // the shaders read the arrays directly).
+  int surfaceWidth = 0, surfaceHeight = 0, synthesisMips = 0;
 };
 
 // The complete text of the generated shader (a library for GLSL and HLSL: no
