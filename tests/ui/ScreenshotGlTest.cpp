@@ -51,18 +51,10 @@ class ScreenshotGlTest : public QObject {
     QVERIFY2(image.save(path), qPrintable(path));
   }
 
-  static void settle() {
-    for (int i = 0; i < 10; ++i) {
-      QCoreApplication::processEvents();
-      QTest::qWait(30);
-    }
-  }
-
  private slots:
   void initTestCase() {
     test::isolateSettings("ScreenshotGlTest");
-    outDir_ = qEnvironmentVariable("LOBE_SCREENSHOT_DIR", tmp_.path());
-    QDir().mkpath(outDir_);
+    outDir_ = test::screenshotDir(tmp_.path());
     project_ = test::fitDefaultProject(tmp_.path());
     QVERIFY(!project_.isEmpty());
   }
@@ -92,14 +84,14 @@ class ScreenshotGlTest : public QObject {
     fitPanel->controller()->start(fitPanel->request());
     QVERIFY(finished.wait(900000));
     doc->setPickedTexel(13 * doc->width() + 18);
-    settle();
+    test::settle();
     save(window.grab().toImage(), "main-window.png");
     save(window.panelContent("fit")->grab().toImage(), "fit-panel.png");
     QDockWidget* errorDock = window.panel("errormap");
     QVERIFY(errorDock);
     errorDock->setFloating(true);
     errorDock->resize(520, 420);
-    settle();
+    test::settle();
     save(window.panelContent("errormap")->grab().toImage(), "error-map.png");
     errorDock->setFloating(false);
 
@@ -111,7 +103,7 @@ class ScreenshotGlTest : public QObject {
                  {DisplayMode::Difference, "btf-difference.png"}};
     for (const auto& m : modes) {
       doc->setDisplayMode(m.mode);
-      settle();
+      test::settle();
       save(window.btfView()->grab().toImage(), m.file);
     }
     doc->setDisplayMode(DisplayMode::Raw);
@@ -121,10 +113,10 @@ class ScreenshotGlTest : public QObject {
     QVERIFY(slices);
     slices->setFloating(true);
     slices->resize(900, 860);
-    settle();
+    test::settle();
     save(window.sliceView()->grab().toImage(), "slices.png");
     window.sliceView()->setVoronoi(true);
-    settle();
+    test::settle();
     save(window.sliceView()->grab().toImage(), "slices-voronoi.png");
     window.sliceView()->setVoronoi(false);
     slices->setFloating(false);
@@ -133,7 +125,7 @@ class ScreenshotGlTest : public QObject {
     QVERIFY(preview);
     preview->setFloating(true);
     preview->resize(1100, 520);
-    settle();
+    test::settle();
     PreviewView* view = window.previewView();
     QVERIFY2(view->glProblem().isEmpty(), qPrintable(view->glProblem()));
     // The measured half is read off the paint path: wait until it is shown.
@@ -159,7 +151,7 @@ class ScreenshotGlTest : public QObject {
       order->setCurrentIndex(r.order);
       QCOMPARE(view->mesh(), r.mesh);
       view->update();
-      settle();
+      test::settle();
       save(view->grabFramebuffer(), r.file);
     }
     save(window.panelContent("preview")->grab().toImage(), "preview-panel.png");

@@ -30,6 +30,22 @@ inline void isolateSettings(const QString& name) {
 
 // `lobe fit @default -o DIR/default.lobe`: a real fit (about 40 s on two cores).
 // LOBE_TEST_PROJECT names an existing one to reuse instead (iterating locally).
+// Lets queued paints and timers run (about 0.3 s).
+inline void settle() {
+  for (int i = 0; i < 10; ++i) {
+    QCoreApplication::processEvents();
+    QTest::qWait(30);
+  }
+}
+
+// Where a screenshot test writes: $LOBE_SCREENSHOT_DIR (docs/screenshots when making
+// the docs), else `fallback`; made if missing.
+inline QString screenshotDir(const QString& fallback) {
+  const QString dir = qEnvironmentVariable("LOBE_SCREENSHOT_DIR", fallback);
+  QDir().mkpath(dir);
+  return dir;
+}
+
 inline QString fitDefaultProject(const QString& dir) {
   const QByteArray reuse = qgetenv("LOBE_TEST_PROJECT");
   if (!reuse.isEmpty()) return QString::fromLocal8Bit(reuse);

@@ -13,11 +13,14 @@
 #include <QMenuBar>
 #include <QMimeData>
 #include <QSettings>
+#include <QSpinBox>
 #include <QStandardPaths>
 #include <QStatusBar>
 #include <QStyleFactory>
+#include <QToolBar>
 #include <QUndoStack>
 #include <QUrl>
+#include <QVBoxLayout>
 
 #include "export/ExportDialog.h"
 #include "lobe/project/Project.h"
@@ -29,6 +32,7 @@
 #include "lobe/ui/fit/FitPanel.h"
 #include "lobe/ui/views/BtfView.h"
 #include "lobe/ui/views/HemisphereView.h"
+#include "lobe/ui/views/LargeSurfaceView.h"
 #include "lobe/ui/views/PreviewPanel.h"
 #include "lobe/ui/views/PreviewView.h"
 #include "lobe/ui/views/SliceView.h"
@@ -58,6 +62,34 @@ bool isProjectPath(const QString& path) {
 
 }  // namespace
 
+// Section 6.3's texture synthesis shown against tiling (docs/GUI.md, "Large surface").
+void MainWindow::addLargeSurfacePanel() {
+  auto* panel = new QWidget(this);
+  auto* view = new LargeSurfaceView(document_, panel);
+  auto* samples = new QSpinBox(panel);
+  samples->setObjectName("largeSurfaceSamples");
+  samples->setRange(2, 16);
+  samples->setValue(view->samplesAcross());
+  samples->setPrefix(tr("Surface "));
+  samples->setSuffix(tr(" \u00d7 samples"));
+  samples->setToolTip(tr("The surface's size in samples along each edge"));
+  auto* seed = new QSpinBox(panel);
+  seed->setObjectName("largeSurfaceSeed");
+  seed->setRange(0, 1 << 30);
+  seed->setValue(int(view->seed()));
+  seed->setPrefix(tr("Seed "));
+  auto* bar = new QToolBar(panel);
+  bar->addWidget(samples);
+  bar->addWidget(seed);
+  auto* layout = new QVBoxLayout(panel);
+  layout->setContentsMargins(4, 4, 4, 4);
+  layout->addWidget(bar);
+  layout->addWidget(view, 1);
+  connect(samples, &QSpinBox::valueChanged, view, &LargeSurfaceView::setSamplesAcross);
+  connect(seed, &QSpinBox::valueChanged, view, &LargeSurfaceView::setSeed);
+  addPanel("largesurface", tr("Large Surface"), panel, Qt::RightDockWidgetArea);
+}
+
 MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), document_(new StudioDocument(this)) {
   initUiResources();
   setObjectName("MainWindow");
@@ -85,6 +117,7 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), document_(new Stu
   buildMenus();
   addPanel("slices", tr("Slices"), sliceView_, Qt::RightDockWidgetArea);
   addPanel("preview", tr("3D Preview"), previewPanel_, Qt::RightDockWidgetArea);
+  addLargeSurfacePanel();
   addFitEditPanels();
   arrangeForScreen();
 

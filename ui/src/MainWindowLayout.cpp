@@ -25,7 +25,7 @@ namespace lobe::ui {
 namespace {
 
 // The panels in the order of the narrow layout's tabs.
-const char* const kPanelOrder[] = {"slices", "preview", "fit", "lobes", "errormap"};
+const char* const kPanelOrder[] = {"slices", "preview", "fit", "lobes", "errormap", "largesurface"};
 
 // Below these sizes (logical pixels, the available area of the screen) the
 // default layout puts fewer docks side by side. 1600 x 900 holds two columns
@@ -91,7 +91,7 @@ void MainWindow::arrangeDocks() {
     removeDockWidget(d);
   }
   QDockWidget *slices = docks[0], *preview = docks[1], *fit = docks[2], *lobes = docks[3],
-              *errors = docks[4];
+              *errors = docks[4], *large = docks[5];
   const int w = width(), h = height();
   switch (screenClass_) {
     case ScreenClass::Wide:
@@ -103,6 +103,7 @@ void MainWindow::arrangeDocks() {
       addDockWidget(Qt::RightDockWidgetArea, slices);
       addDockWidget(Qt::RightDockWidgetArea, preview);
       splitDockWidget(slices, preview, Qt::Vertical);
+      tabifyDockWidget(preview, large);
       resizeDocks({fit, slices}, {w * 22 / 100, w * 32 / 100}, Qt::Horizontal);
       resizeDocks({fit, errors}, {h * 62 / 100, h * 30 / 100}, Qt::Vertical);
       resizeDocks({slices, preview}, {h * 55 / 100, h * 40 / 100}, Qt::Vertical);
@@ -113,15 +114,17 @@ void MainWindow::arrangeDocks() {
       tabifyDockWidget(lobes, errors);
       addDockWidget(Qt::RightDockWidgetArea, slices);
       tabifyDockWidget(slices, preview);
+      tabifyDockWidget(preview, large);
       resizeDocks({fit, slices}, {w * 27 / 100, w * 36 / 100}, Qt::Horizontal);
       break;
     case ScreenClass::Narrow:
       addDockWidget(Qt::RightDockWidgetArea, slices);
-      for (QDockWidget* d : {preview, fit, lobes, errors}) tabifyDockWidget(slices, d);
+      for (QDockWidget* d : {preview, fit, lobes, errors, large}) tabifyDockWidget(slices, d);
       resizeDocks({slices}, {w * 50 / 100}, Qt::Horizontal);
       break;
   }
   for (QDockWidget* d : docks) d->show();
+  preview->raise();
   fit->raise();
   slices->raise();
 }

@@ -57,13 +57,26 @@ PreviewPanel::PreviewPanel(StudioDocument* document, QWidget* parent) : QWidget(
   tiling->setSingleStep(0.5);
   tiling->setValue(2.0);
   tiling->setPrefix(tr("Tiling \u00d7"));
+  auto* synthesis = new QCheckBox(tr("Synthesize"), this);
+  synthesis->setObjectName("previewSynthesis");
+  synthesis->setChecked(view_->synthesis());
+  synthesis->setToolTip(
+      tr("Section 6.3: show a surface larger than the sample through a synthesized coordinate "
+         "map instead of tiling it (the raw half stays tiled)"));
+  auto* surface = new QSpinBox(this);
+  surface->setObjectName("previewSurfaceSamples");
+  surface->setRange(2, 16);
+  surface->setValue(view_->surfaceSamples());
+  surface->setPrefix(tr("Surface "));
+  surface->setSuffix(tr(" \u00d7 samples"));
   auto* reset = new QToolButton(this);
   reset->setText(tr("Reset view"));
 
   // A tool bar: on a narrow dock what does not fit goes into its extension menu.
   auto* bar = new QToolBar(this);
   bar->setObjectName("previewToolBar");
-  for (QWidget* w : std::initializer_list<QWidget*>{mesh, mode, raw, lights, tiling, reset})
+  for (QWidget* w :
+       std::initializer_list<QWidget*>{mesh, mode, raw, lights, tiling, synthesis, surface, reset})
     bar->addWidget(w);
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(4, 4, 4, 4);
@@ -77,6 +90,8 @@ PreviewPanel::PreviewPanel(StudioDocument* document, QWidget* parent) : QWidget(
   connect(raw, &QCheckBox::toggled, view_, &PreviewView::setSideBySide);
   connect(lights, &QSpinBox::valueChanged, view_, &PreviewView::setLightCount);
   connect(tiling, &QDoubleSpinBox::valueChanged, view_, &PreviewView::setTiling);
+  connect(synthesis, &QCheckBox::toggled, view_, &PreviewView::setSynthesis);
+  connect(surface, &QSpinBox::valueChanged, view_, &PreviewView::setSurfaceSamples);
   connect(reset, &QToolButton::clicked, view_, &PreviewView::resetCamera);
 }
 

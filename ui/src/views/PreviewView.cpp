@@ -211,6 +211,18 @@ void PreviewView::setTiling(double repeats) {
   update();
 }
 
+void PreviewView::setSynthesis(bool on) {
+  synthesis_ = on;
+  synthesisDirty_ = true;
+  update();
+}
+
+void PreviewView::setSurfaceSamples(int n) {
+  surfaceSamples_ = std::clamp(n, 2, 16);
+  synthesisDirty_ = true;
+  update();
+}
+
 void PreviewView::initializeGL() {
   releaseGl();
   problem_.clear();
@@ -280,6 +292,24 @@ void PreviewView::ensureResources() {
       scene_->setParameters(nullptr);
     }
     parametersDirty_ = false;
+    synthesisDirty_ = true;
+  }
+  if (synthesisDirty_) {
+    if (synthesis_ && document_->hasProject()) {
+      const gpu::ParameterMips mips = gpu::ParameterMips::fromProject(document_->project());
+      const gpu::ParameterMip& finest = mips.mip(0);
+      synth::SynthesisSettings settings;
+      settings.width = surfaceSamples_ * finest.width;
+      settings.height = surfaceSamples_ * finest.height;
+      const synth::CoordinateMap map = synth::synthesizeCoordinates(
+          synth::appearanceFeatures(mips.layout(), finest.width, finest.height,
+                                    finest.params.data()),
+          settings);
+      scene_->setSynthesis(&map);
+    } else {
+      scene_->setSynthesis(nullptr);
+    }
+    synthesisDirty_ = false;
     scene_->prepare();
   }
   if (rawDirty_ && sideBySide_) {
@@ -316,8 +346,11 @@ QImage PreviewView::renderHalf(bool raw, int width, int height) {
                       Eigen::Vector3f::Constant(float(lights_[std::size_t(i)].irradiance))});
   gpu::RenderOptions options;
   options.mode = raw ? gpu::RenderMode::RawData : gpu::RenderMode(int(mode_));
+  // Through S the mesh's uv spans the surface (N x N samples): as many texels per
+  // pixel as the tiled sample at the same tiling.
+  const double repeats = scene_->hasSynthesis() ? tiling_ / surfaceSamples_ : tiling_;
   const std::vector<float> rgb = scene_->renderScene(width, height, camera_, lights, options,
-                                                     Eigen::Vector2f::Constant(float(tiling_)));
+                                                     Eigen::Vector2f::Constant(float(repeats)));
   QImage image(width, height, QImage::Format_RGB32);
   const ToneMap tone = ToneMap::of(*document_);
   for (int y = 0; y < height; ++y) {

@@ -123,6 +123,7 @@ class MainWindow : public QMainWindow {
   void dropEvent(QDropEvent* e) override;
 
  private:
+  void addLargeSurfacePanel();
   void buildActions();
   void buildMenus();
   void addFitEditPanels();

@@ -68,6 +68,14 @@ class PreviewView : public QOpenGLWidget {
   Light light(int i) const { return lights_[std::size_t(i)]; }
   void setLight(int i, const Light& light);
   void setTiling(double repeats);
+  // Section 6.3's texture synthesis: the mesh shows a surface of N x N samples read
+  // through the synthesized coordinate map S (synth/CoordinateSynthesis.h, from the
+  // fitted parameters) instead of the tiled sample, at the same texel density
+  // (the tiling still counts samples). The raw half stays the tiled measured data.
+  void setSynthesis(bool on);
+  bool synthesis() const { return synthesis_; }
+  void setSurfaceSamples(int n);  // 2..16
+  int surfaceSamples() const { return surfaceSamples_; }
   gpu::Camera& camera() { return camera_; }
   void resetCamera();
 
@@ -115,6 +123,9 @@ class PreviewView : public QOpenGLWidget {
   int lightCount_ = 2;
   std::vector<Light> lights_;
   double tiling_ = 2.0;
+  bool synthesis_ = false;
+  int surfaceSamples_ = 4;
+  bool synthesisDirty_ = true;
   gpu::Camera camera_;
 
   // Everything on the GPU, in this widget's context (gpu/MaterialRenderer.h).
