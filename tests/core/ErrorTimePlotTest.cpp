@@ -502,3 +502,55 @@ TEST(ErrorTimePlotLevels, CoarseLevelsEndPointsAreKeptAndDrawn) {
 }
 
 }  // namespace
+
+namespace {
+
+// The best so far steps down at each new low and is flat in between; the SVG draws it dashed,
+// thinner than the curve, in the run's colour, at the frame's coordinates.
+TEST(ErrorTimePlotBest, BestSoFarNeverRisesAndIsDrawnDashed) {
+  using lobe::metrics::PlotPoint;
+  const std::vector<PlotPoint> curve = {{0, 50}, {1, 20}, {2, 30}, {3, 10},
+                                        {4, 12}, {5, 10}, {6, 8},  {7, 9}};
+  const std::vector<PlotPoint> best = lobe::metrics::bestSoFar(curve);
+  const std::vector<std::pair<double, double>> want = {{0, 50}, {1, 50}, {1, 20}, {3, 20},
+                                                       {3, 10}, {6, 10}, {6, 8},  {7, 8}};
+  ASSERT_EQ(best.size(), want.size());
+  for (std::size_t k = 0; k < best.size(); ++k) {
+    EXPECT_DOUBLE_EQ(best[k].t, want[k].first) << k;
+    EXPECT_DOUBLE_EQ(best[k].seRatioPercent, want[k].second) << k;
+    if (k > 0) {
+      EXPECT_LE(best[k].seRatioPercent, best[k - 1].seRatioPercent) << "never rises";
+      EXPECT_GE(best[k].t, best[k - 1].t);
+    }
+  }
+  for (const PlotPoint& q : curve) {  // at or below every sample: the staircase's value at q.t
+    double at = best.front().seRatioPercent;
+    for (const PlotPoint& b : best)
+      if (b.t <= q.t) at = b.seRatioPercent;
+    EXPECT_LE(at, q.seRatioPercent) << "t = " << q.t;
+  }
+  EXPECT_TRUE(lobe::metrics::bestSoFar({}).empty());
+
+  nlohmann::json report = {{"se_ratio_percent", 9.0}, {"fit_seconds", 7.0}};
+  report["trace"] = nlohmann::json::array();
+  for (const PlotPoint& q : curve)
+    report["trace"].push_back({{"t", q.t}, {"se_ratio_percent", q.seRatioPercent}});
+  const lobe::metrics::ErrorTimePlot plot(
+      {lobe::metrics::ErrorTimePlot::runFromReport(report, "r")});
+  const std::string svg = plot.svg(640, 400);
+  const lobe::metrics::ErrorTimePlot::Frame f = plot.frame(640, 400);
+  std::vector<lobe::testing::SvgPath> lines;
+  for (const lobe::testing::SvgPath& p : lobe::testing::svgPaths(svg))
+    if (lobe::testing::sameColour(p.stroke, lobe::metrics::ErrorTimePlot::colour(0)) && !p.fill &&
+        p.strokeWidth == 1.2)
+      lines.push_back(p);
+  ASSERT_EQ(lines.size(), 1u);
+  ASSERT_EQ(lines[0].vertices.size(), best.size());
+  for (std::size_t k = 0; k < best.size(); ++k) {
+    EXPECT_NEAR(lines[0].vertices[k].first, f.x(best[k].t), 0.01);
+    EXPECT_NEAR(lines[0].vertices[k].second, f.y(best[k].seRatioPercent), 0.01);
+  }
+  EXPECT_NE(svg.find("stroke-dasharray"), std::string::npos);
+}
+
+}  // namespace

@@ -358,4 +358,20 @@ ErrorTimePlot::Frame ErrorTimePlot::frame(int width, int height) const {
   return f;
 }
 
+std::vector<PlotPoint> bestSoFar(const std::vector<PlotPoint>& curve) {
+  std::vector<PlotPoint> best;
+  for (const PlotPoint& q : curve) {
+    if (best.empty()) {
+      best.push_back(q);
+    } else if (q.seRatioPercent < best.back().seRatioPercent) {
+      best.push_back({q.t, best.back().seRatioPercent});  // flat up to now, then the drop
+      best.push_back(q);
+    }
+  }
+  // Flat to the last sample.
+  if (!curve.empty() && best.back().t < curve.back().t)
+    best.push_back({curve.back().t, best.back().seRatioPercent});
+  return best;
+}
+
 }  // namespace lobe::metrics

@@ -82,16 +82,19 @@ class Painter {
     cairo_stroke(cr_);
   }
 
+  // dash > 0: dashes and gaps of that length.
   void polyline(const std::vector<std::pair<double, double>>& points, const std::array<float, 3>& c,
-                double width) {
+                double width, double dash = 0.0) {
     if (points.empty()) return;
     colour(c);
     cairo_set_line_width(cr_, width);
     cairo_set_line_join(cr_, CAIRO_LINE_JOIN_ROUND);
+    if (dash > 0) cairo_set_dash(cr_, &dash, 1, 0.0);
     cairo_move_to(cr_, points[0].first, points[0].second);
     for (std::size_t k = 1; k < points.size(); ++k)
       cairo_line_to(cr_, points[k].first, points[k].second);
     cairo_stroke(cr_);
+    cairo_set_dash(cr_, nullptr, 0, 0.0);
   }
 
   // The square of half-side `half` centred on (x, y), filled, with a one-pixel outline.
@@ -166,6 +169,9 @@ class Painter {
   cairo_t* cr_;
 };
 
+// The width of a best-so-far line (the curves' is 1.8).
+constexpr double kBestWidth = 1.2;
+
 // The whole plot, on a width x height pixel surface: white background, title, grid, ticks and
 // their labels, axis titles, the frame, the curves (clipped to the plot area), their levels' end
 // points and the point runs' markers on top, and the legend below.
@@ -201,9 +207,15 @@ void drawPlot(const ErrorTimePlot& plot, cairo_t* cr, int width, int height) {
     const PlotRun& run = runs[i];
     if (run.isPoint) continue;
     const std::array<float, 3> c = ErrorTimePlot::colour(i);
-    std::vector<std::pair<double, double>> points;
-    for (const PlotPoint& q : run.curve) points.push_back({f.x(q.t), f.y(q.seRatioPercent)});
+    const auto pixels = [&](const std::vector<PlotPoint>& curve) {
+      std::vector<std::pair<double, double>> points;
+      for (const PlotPoint& q : curve) points.push_back({f.x(q.t), f.y(q.seRatioPercent)});
+      return points;
+    };
+    const std::vector<std::pair<double, double>> points = pixels(run.curve);
     p.polyline(points, c, 1.8);
+    // Beside it, thinner and dashed, the best so far (a new level's start read as a divergence).
+    if (points.size() > 1) p.polyline(pixels(bestSoFar(run.curve)), c, kBestWidth, 0.4 * fs);
     if (points.size() == 1) {  // a one-sample trace is still visible
       const auto [x, y] = points[0];
       p.filledBox(x - 1, y - 1, x + 1, y + 1, c);

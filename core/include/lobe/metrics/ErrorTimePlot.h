@@ -1,7 +1,8 @@
 #pragma once
 // The plot of error against run time behind `lobe report` (docs/CLI.md): one curve per fit report
 // (its `trace` of (t, se_ratio_percent)), one marker per single-point report (a baseline: just
-// `se_ratio_percent` and `fit_seconds`), a log-scale error axis, and a legend with each run's
+// `se_ratio_percent` and `fit_seconds`) and each curve's best so far (dashed, never rising), a
+// log-scale error axis, and a legend with each run's
 // final figures. The model is built once and drawn once, through Cairo, onto an SVG or a PNG
 // surface, so both files show the same plot.
 
@@ -39,6 +40,11 @@ struct PlotRun {
   double seconds = 0;
   std::optional<double> compressionRatio;
 };
+
+// The best so far of a curve, as the GUI's fit chart draws it: the lowest SE ratio up to each
+// time, a staircase that never rises (flat until a sample is lower, then down to it), from the
+// first sample's time to the last's. The plot draws it dashed in the run's colour.
+std::vector<PlotPoint> bestSoFar(const std::vector<PlotPoint>& curve);
 
 struct PlotTick {
   double value = 0;
