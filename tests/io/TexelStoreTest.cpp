@@ -22,7 +22,9 @@
 #include "lobe/io/BtfSource.h"
 #include "lobe/io/Input.h"
 #include "lobe/io/StoreBuild.h"
+#include "lobe/synth/MaterialGenerator.h"
 #include "lobe/util/Error.h"
+#include "lobe/util/Log.h"
 
 namespace {
 
@@ -253,6 +255,37 @@ TEST_F(TexelStoreTest, NearestPairNamesTheClosestMeasuredDirections) {
   EXPECT_EQ(n.k, 2 * 4 + 1);
   EXPECT_GT(n.lightMissDeg, 0.5);
   EXPECT_LT(n.lightMissDeg, 2.0);
+}
+
+// A generated input is generated only when its texel store is not cached: a
+// second open reads the cache (no generation), a damaged cache falls back to
+// generating again, and either way the store holds the generator's output.
+TEST_F(TexelStoreTest, GeneratedSamplesAreGeneratedOnlyWithoutACurrentCache) {
+  int generated = 0;
+  const lobe::log::Level level = lobe::log::level();
+  lobe::log::setLevel(lobe::log::Level::Debug);
+  lobe::log::setSink([&](lobe::log::Level, const std::string& m) {
+    if (m.find("generating the sample") != std::string::npos) ++generated;
+  });
+  lobe::synth::MaterialSpec spec;
+  spec.width = spec.height = 4;
+  const Btf want = lobe::synth::generate(spec);
+  const auto open = [] { return lobe::io::inputStore(*lobe::io::openInput("@default:4")); };
+  const TexelStore first = open();
+  EXPECT_EQ(generated, 1);
+  expectHalfOf(want, first);
+  const TexelStore second = open();
+  EXPECT_EQ(generated, 1) << "a current cache must not generate the sample again";
+  EXPECT_EQ(second.path(), first.path());
+  expectHalfOf(want, second);
+  fs::resize_file(second.path(), fs::file_size(second.path()) - 10);
+  expectHalfOf(want, open());
+  EXPECT_EQ(generated, 2) << "a damaged cache is regenerated";
+  // Another size is another sample.
+  EXPECT_EQ(lobe::io::inputStore(*lobe::io::openInput("@default:2")).width(), 2);
+  EXPECT_EQ(generated, 3);
+  lobe::log::setSink({});
+  lobe::log::setLevel(level);
 }
 
 }  // namespace

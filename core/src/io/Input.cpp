@@ -3,15 +3,55 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <mutex>
 #include <numbers>
 
 #include "lobe/io/StoreBuild.h"
 #include "lobe/synth/MaterialGenerator.h"
 #include "lobe/util/Error.h"
 #include "lobe/util/Hash.h"
+#include "lobe/util/Log.h"
 
 namespace lobe::io {
 namespace {
+
+// A generated sample that is generated only when its data is read: when the
+// texel store cache (openCachedStore: the cache directory, keyed by the spec,
+// the signature of the generator's version and parameters, written by a
+// rename, checked on open, rebuilt when stale or damaged) already holds it, a
+// start reads that instead of spending seconds in the generator.
+class GeneratedSource final : public BtfSource {
+ public:
+  GeneratedSource(synth::MaterialSpec spec, std::string name, std::uint64_t signature)
+      : spec_(std::move(spec)), signature_(signature) {
+    format_ = "generated";
+    path_ = std::move(name);
+    width_ = spec_.width;
+    height_ = spec_.height;
+    sampling_ = Sampling::ubo2003();  // synth::generate's
+  }
+  bool pairMajor() const override { return false; }
+  void readPair(int k, float* rgb) const override { data().readPair(k, rgb); }
+  void readTexelRows(int y0, int rows, float* out) const override {
+    data().readTexelRows(y0, rows, out);
+  }
+  std::uint64_t signature() const override { return signature_; }
+
+ private:
+  const BtfSource& data() const {
+    std::call_once(generated_, [this] {
+      log::debug(path_ + ": generating the sample");
+      Btf btf = synth::generate(spec_, sampling_);
+      btf.name = path_;
+      data_ = ownedMemorySource(std::move(btf), format_, signature_);
+    });
+    return *data_;
+  }
+  synth::MaterialSpec spec_;
+  std::uint64_t signature_;
+  mutable std::once_flag generated_;
+  mutable std::unique_ptr<BtfSource> data_;
+};
 
 std::unique_ptr<BtfSource> openGenerated(const std::string& spec) {
   synth::MaterialSpec m;
@@ -33,14 +73,13 @@ std::unique_ptr<BtfSource> openGenerated(const std::string& spec) {
     throw InputError(spec + ": unknown material (known: " + list + ")");
   }
   m.name = name;
-  Btf btf = synth::generate(m);
-  btf.name = spec;
-  // The generator is a pure function of the spec and the code version.
+  // The generator is a pure function of the spec, its version and the code version.
   Fnv1a sig;
   sig.add(std::string_view("generated"));
   sig.add(spec);
+  sig.add(std::uint64_t(synth::kGeneratorVersion));
   sig.add(std::string_view(LOBE_VERSION));
-  return ownedMemorySource(std::move(btf), "generated", sig.value());
+  return std::make_unique<GeneratedSource>(std::move(m), spec, sig.value());
 }
 
 double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {

@@ -36,6 +36,11 @@
 
 namespace lobe::synth {
 
+// The generator's version: part of a generated input's signature (io::openInput),
+// so the texel store cache of a sample is rebuilt when its output changes.
+// Bump it with any change to what generate() returns.
+inline constexpr int kGeneratorVersion = 1;
+
 struct MaterialSpec {
   std::string name = "default";  // material preset; see materialNames()
   int width = 32, height = 32;
