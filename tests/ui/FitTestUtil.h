@@ -5,7 +5,10 @@
 #include <QComboBox>
 #include <QElapsedTimer>
 #include <QObject>
+#include <QSlider>
 #include <QSpinBox>
+#include <QStyle>
+#include <QStyleOptionSlider>
 #include <QTimer>
 #include <algorithm>
 #include <cmath>
@@ -51,6 +54,18 @@ inline Project handMadeProject(const ui::StudioDocument& doc, int J, int Np) {
       for (int i = 0; i < 2; ++i) x[L.alpha(n, i)] = alphas[n % 3][i];
   }
   return p;
+}
+
+// Where a slider's handle is drawn, for a real mouse drag of it.
+inline QPoint sliderHandleCentre(QSlider* s) {
+  QStyleOptionSlider opt;
+  opt.initFrom(s);
+  opt.orientation = s->orientation();
+  opt.minimum = s->minimum();
+  opt.maximum = s->maximum();
+  opt.sliderPosition = s->sliderPosition();
+  opt.sliderValue = s->value();
+  return s->style()->subControlRect(QStyle::CC_Slider, &opt, QStyle::SC_SliderHandle, s).center();
 }
 
 // E_err of Eq. (10) of one texel at parameters x, by the scalar reference.

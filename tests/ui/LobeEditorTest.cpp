@@ -32,17 +32,6 @@ int lambdaColumn(int n) {
   return 4 + 3 * n + 2;
 }
 
-QPoint handleCentre(QSlider* s) {
-  QStyleOptionSlider opt;
-  opt.initFrom(s);
-  opt.orientation = s->orientation();
-  opt.minimum = s->minimum();
-  opt.maximum = s->maximum();
-  opt.sliderPosition = s->sliderPosition();
-  opt.sliderValue = s->value();
-  return s->style()->subControlRect(QStyle::CC_Slider, &opt, QStyle::SC_SliderHandle, s).center();
-}
-
 struct Fixture {
   StudioDocument doc;
   Fixture() {
@@ -156,7 +145,7 @@ void LobeEditorTest::sliderDragIsOneUndoStep() {
   QSignalSpy changed(&f.doc, &StudioDocument::parametersChanged);
 
   // A real mouse drag: press on the handle, move in steps, release.
-  QPoint p = handleCentre(slider);
+  QPoint p = test::sliderHandleCentre(slider);
   QTest::mousePress(slider, Qt::LeftButton, {}, p);
   for (int i = 0; i < 6; ++i) {
     p += QPoint(12, 0);
@@ -174,7 +163,7 @@ void LobeEditorTest::sliderDragIsOneUndoStep() {
   QVERIFY(f.doc.fittedAbrdf(5) == test::reconstruction(f.doc, x1));
 
   // A second drag is a second step; undoing both returns to the start exactly.
-  p = handleCentre(slider);
+  p = test::sliderHandleCentre(slider);
   QTest::mousePress(slider, Qt::LeftButton, {}, p);
   for (int i = 0; i < 3; ++i) {
     p -= QPoint(10, 0);

@@ -105,6 +105,28 @@ class PreviewGlTest : public QObject {
     settle();
     QVERIFY(view->rawFrame().isNull());
     QCOMPARE(view->fittedFrame().width(), int(view->width() * view->devicePixelRatioF()));
+
+    // A repaint with nothing changed shows the last frame again (no render).
+    view->setLight(0, {40.0, 20.0, 1.0});  // the front lit again
+    settle();
+    const QImage shown = view->fittedFrame();
+    const int reused = view->reusedFrames();
+    view->update();
+    settle();
+    QVERIFY(view->reusedFrames() > reused);
+    QCOMPARE(view->fittedFrame(), shown);
+    // Solo of lobe 1 (the lobe editor's) renders the one lobe: a darker frame.
+    const auto energy = [](const QImage& im) {
+      return stats(im).mean.sum() * stats(im).litFraction;
+    };
+    w.document()->setLobeSoloed(0, true);
+    settle();
+    QVERIFY(view->fittedFrame() != shown);
+    QVERIFY2(energy(view->fittedFrame()) < 0.8 * energy(shown),
+             qPrintable(QString("%1 -> %2").arg(energy(shown)).arg(energy(view->fittedFrame()))));
+    w.document()->showEveryLobe();
+    settle();
+    QCOMPARE(view->fittedFrame(), shown);
     w.setSavePrompt([] { return QMessageBox::Discard; });
   }
 

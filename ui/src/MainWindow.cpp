@@ -196,7 +196,8 @@ void MainWindow::buildMenus() {
     Qt::Key key;
   } modes[] = {{tr("&Raw"), DisplayMode::Raw, Qt::Key_1},
                {tr("&Fitted"), DisplayMode::Fitted, Qt::Key_2},
-               {tr("&Difference"), DisplayMode::Difference, Qt::Key_3}};
+               {tr("&Difference"), DisplayMode::Difference, Qt::Key_3},
+               {tr("&Error (false colour)"), DisplayMode::Error, Qt::Key_4}};
   for (const auto& m : modes) {
     const DisplayMode mode = m.mode;
     view->addAction(m.text, this, [this, mode] { document_->setDisplayMode(mode); })

@@ -99,6 +99,7 @@ double StudioDocument::texelSeRatioPercent(int texel) const {
 }
 
 void StudioDocument::setProject(Project project, bool keepHistory) {
+  keepLobeVisibilityFor(project.settings.lobes);
   project_ = std::move(project);
   if (!keepHistory) {
     undo_.clear();
@@ -121,6 +122,7 @@ void StudioDocument::setTexelParams(const QVector<int>& texels, const std::vecto
 
 void StudioDocument::closeProject() {
   requireIdle("close");
+  keepLobeVisibilityFor(0);
   project_.reset();
   projectPath_.clear();
   undo_.clear();
@@ -142,6 +144,7 @@ void StudioDocument::adoptProject(const QString& path, Project p) {
     throw InputError(path.toStdString() + ": fitted at " + std::to_string(p.width) + "x" +
                      std::to_string(p.height) + ", its input " + p.input + " is " +
                      std::to_string(store().width()) + "x" + std::to_string(store().height()));
+  keepLobeVisibilityFor(p.settings.lobes);
   project_ = std::move(p);
   projectPath_ = path;
   undo_.clear();
@@ -157,6 +160,52 @@ void StudioDocument::saveProject(const QString& path) {
   projectPath_ = path;
   undo_.setClean();
   setModified(false);
+}
+
+bool StudioDocument::showsEveryLobe() const {
+  if (!hasProject()) return true;
+  for (int j = 0; j < layout().J; ++j)
+    if (!lobeShown(j)) return false;
+  return true;
+}
+
+void StudioDocument::setLobeSoloed(int j, bool on) {
+  if (on == solo_.contains(j)) return;
+  on ? void(solo_.insert(j)) : void(solo_.remove(j));
+  emit lobeVisibilityChanged();
+}
+
+void StudioDocument::setLobeHidden(int j, bool on) {
+  if (on == hidden_.contains(j)) return;
+  on ? void(hidden_.insert(j)) : void(hidden_.remove(j));
+  emit lobeVisibilityChanged();
+}
+
+void StudioDocument::showEveryLobe() {
+  if (solo_.isEmpty() && hidden_.isEmpty()) return;
+  solo_.clear();
+  hidden_.clear();
+  emit lobeVisibilityChanged();
+}
+
+void StudioDocument::keepLobeVisibilityFor(int lobes) {
+  if (project_ && project_->settings.lobes == lobes) return;
+  showEveryLobe();
+}
+
+std::vector<double> StudioDocument::shownParams(int texel) const {
+  std::vector<double> x = texelParams(texel);
+  maskToShownLobes(x);
+  return x;
+}
+
+void StudioDocument::maskToShownLobes(std::vector<double>& packed) const {
+  if (showsEveryLobe()) return;
+  const ParameterLayout L = layout();
+  for (std::size_t t = 0; t + std::size_t(L.size()) <= packed.size(); t += std::size_t(L.size()))
+    for (int j = 0; j < L.J; ++j)
+      if (!lobeShown(j))
+        for (int c = 0; c < 3; ++c) packed[t + std::size_t(L.mu(j, c))] = 0.0;
 }
 
 void StudioDocument::setModified(bool modified) {

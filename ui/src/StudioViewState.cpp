@@ -10,7 +10,7 @@ namespace lobe::ui {
 
 namespace {
 
-const char* const kModeNames[3] = {"raw", "fitted", "difference"};
+const char* const kModeNames[4] = {"raw", "fitted", "difference", "error"};
 
 }  // namespace
 
@@ -36,7 +36,7 @@ void StudioDocument::applyViewState(const nlohmann::json& v) {
   if (light >= 0 && light < sampling().lightCount() && view >= 0 && view < sampling().viewCount())
     setPair(light, view);
   const std::string mode = v.value("mode", std::string());
-  for (int m = 0; m < 3; ++m)
+  for (int m = 0; m < 4; ++m)
     if (mode == kModeNames[m]) setDisplayMode(DisplayMode(m));
   setExposure(v.value("exposure", exposure_));
   // The view's spin boxes bound these; a hand-edited file may not.

@@ -1,7 +1,9 @@
 #include "lobe/ui/edit/LobeEditor.h"
 
+#include <QColorDialog>
 #include <QComboBox>
 #include <QDoubleSpinBox>
+#include <QFontMetricsF>
 #include <QFormLayout>
 #include <QHBoxLayout>
 #include <QHeaderView>
@@ -13,6 +15,7 @@
 #include <QSlider>
 #include <QStyledItemDelegate>
 #include <QTableWidget>
+#include <QToolButton>
 #include <QUndoStack>
 #include <QVBoxLayout>
 #include <QWheelEvent>
@@ -20,11 +23,13 @@
 #include <cmath>
 
 #include "edit/EditCommands.h"
+#include "edit/LobeCrossSection.h"
 #include "lobe/model/ParameterLayout.h"
 #include "lobe/ui/StudioDocument.h"
 #include "lobe/ui/fit/FitController.h"
 #include "lobe/ui/views/HemisphereOverlay.h"
 #include "lobe/ui/views/HemisphereView.h"
+#include "lobe/ui/views/LabelLayout.h"
 
 namespace lobe::ui {
 
@@ -60,6 +65,11 @@ QColor swatch(const double* mu, double scale) {
     return int(std::round(255.0 * std::pow(std::clamp(v * scale, 0.0, 1.0), 1.0 / 2.2)));
   };
   return QColor(enc(mu[0]), enc(mu[1]), enc(mu[2]));
+}
+
+// The inverse of swatch's encoding for one 8-bit channel.
+double linearOf(int channel) {
+  return std::pow(channel / 255.0, 2.2);
 }
 
 }  // namespace
@@ -116,6 +126,8 @@ class LobeEditor::Overlay : public HemisphereOverlay {
         const bool below = unitCentre(L, x.data(), j, n).z() < 0.0;
         const QPointF c = m.toPixel(handleDirection(L, x.data(), j, n));
         const bool current = j == e_->currentLobe();
+        // Lobes that solo or hide leave out of the views are drawn faded.
+        p.setOpacity(doc->lobeShown(j) ? 1.0 : 0.35);
         // The lobe's angular width: G = exp(lambda (cos d - 1)) ~ exp(-lambda d^2 / 2)
         // (Eq. 1), so one standard deviation is 1 / sqrt(lambda) radians.
         const double lambda = x[std::size_t(L.lambda(j, n))];
@@ -134,12 +146,20 @@ class LobeEditor::Overlay : public HemisphereOverlay {
         p.setBrush(below ? QBrush(Qt::NoBrush) : QBrush(swatch(x.data() + L.mu(j, 0), scale)));
         const double r = current ? 6.0 : 4.5;
         p.drawEllipse(c, r, r);
-        p.setPen(Qt::white);
-        // Labels point inwards, so that they stay on the disc near the rim.
-        const QPointF inward = m.centre() - c;
-        const QPointF at = c + QPointF(inward.x() >= 0 ? 7 : -28, inward.y() >= 0 ? 12 : -5);
-        p.drawText(at, QString("%1.%2").arg(j + 1).arg(n + 1) + (below ? "\u2193" : ""));
       }
+    // The labels, laid out so that close handles' labels do not pile up.
+    p.setFont(QFont());
+    for (const HandleLabel& h : e_->handleLabels(m)) {
+      p.setOpacity(doc->lobeShown(h.j) ? 1.0 : 0.35);
+      if (h.detached) {
+        p.setPen(QPen(QColor(255, 255, 255, 120), 0.8));
+        const QPointF to(std::clamp(h.anchor.x(), h.box.left(), h.box.right()),
+                         std::clamp(h.anchor.y(), h.box.top(), h.box.bottom()));
+        p.drawLine(h.anchor, to);
+      }
+      p.setPen(Qt::white);
+      p.drawText(h.box, Qt::AlignCenter, h.text);
+    }
     p.restore();
   }
 
@@ -261,6 +281,28 @@ LobeEditor::LobeEditor(StudioDocument* document, QWidget* parent)
   slider_->setRange(0, kSliderSteps);
   sliderLabel_ = new QLabel(tr("Pick a cell to drag its value"));
   sliderLabel_->setObjectName("sliderLabel");
+  const auto toggle = [this](const char* name, const QString& text, const QString& tip) {
+    auto* b = new QToolButton;
+    b->setObjectName(name);
+    b->setText(text);
+    b->setToolTip(tip);
+    b->setCheckable(true);
+    return b;
+  };
+  solo_ = toggle("soloLobe", tr("Solo"),
+                 tr("Show the current lobe's contribution alone in every view (more than one "
+                    "lobe can be soloed); not an edit"));
+  hide_ = toggle("hideLobe", tr("Hide"),
+                 tr("Show the model without the current lobe in every view; not an edit"));
+  showAll_ = new QToolButton;
+  showAll_->setObjectName("showEveryLobe");
+  showAll_->setText(tr("Show all"));
+  showAll_->setToolTip(tr("Clear every solo and hide"));
+  visibilityLabel_ = new QLabel;
+  visibilityLabel_->setObjectName("visibilityLabel");
+  visibilityLabel_->setWordWrap(true);
+  crossSection_ = new LobeCrossSection;
+  crossSection_->setObjectName("crossSection");
   refit_ = new QPushButton(tr("Refit from here"));
   refit_->setObjectName("refit");
   refit_->setToolTip(tr("Optimise the edited texels from their current parameters (undoable)"));
@@ -277,6 +319,15 @@ LobeEditor::LobeEditor(StudioDocument* document, QWidget* parent)
       new QLabel(tr("Lobes: colour mu, centres xi (theta, phi in degrees), "
                     "bandwidths lambda")));
   layout->addWidget(lobes_, 1);
+  auto* visibility = new QHBoxLayout;
+  visibility->addWidget(new QLabel(tr("Current lobe:")));
+  visibility->addWidget(solo_);
+  visibility->addWidget(hide_);
+  visibility->addWidget(showAll_);
+  visibility->addStretch(1);
+  layout->addLayout(visibility);
+  layout->addWidget(visibilityLabel_);
+  layout->addWidget(crossSection_, 1);
   layout->addWidget(new QLabel(tr("Parameterization psi_n = alpha_1 l + alpha_2 v (Eq. 12)")));
   layout->addWidget(alphas_);
   layout->addWidget(sliderLabel_);
@@ -292,9 +343,24 @@ LobeEditor::LobeEditor(StudioDocument* document, QWidget* parent)
         setCurrentLobe(row);
         return;
       }
-      currentFieldChanged(fieldAt(t, row, column));
+      currentFieldChanged(fieldAt(t, row, column));  // refresh() follows the row
       if (t == lobes_) emit overlayChanged();
     });
+  lobes_->setToolTip(tr("Double-click a colour swatch to pick the lobe's colour"));
+  connect(lobes_, &QTableWidget::cellDoubleClicked, this, [this](int row, int column) {
+    if (column == 0) pickColour(row);
+  });
+  connect(solo_, &QToolButton::toggled, this, [this](bool on) {
+    if (!updating_ && currentLobe() >= 0) doc_->setLobeSoloed(currentLobe(), on);
+  });
+  connect(hide_, &QToolButton::toggled, this, [this](bool on) {
+    if (!updating_ && currentLobe() >= 0) doc_->setLobeHidden(currentLobe(), on);
+  });
+  connect(showAll_, &QToolButton::clicked, doc_, &StudioDocument::showEveryLobe);
+  connect(doc_, &StudioDocument::lobeVisibilityChanged, this, &LobeEditor::refresh);
+  // Undo and redo change parameters before the stack's index: the SE ratio's
+  // "before the edit" follows the index.
+  connect(doc_->undoStack(), &QUndoStack::indexChanged, this, &LobeEditor::refreshSeRatio);
   connect(slider_, &QSlider::sliderPressed, this, [this] { dragSession_ = newSession(); });
   connect(slider_, &QSlider::valueChanged, this, &LobeEditor::sliderMoved);
   connect(refit_, &QPushButton::clicked, this, &LobeEditor::refitClicked);
@@ -313,6 +379,42 @@ LobeEditor::LobeEditor(StudioDocument* document, QWidget* parent)
 }
 
 LobeEditor::~LobeEditor() = default;
+
+QVector<LobeEditor::HandleLabel> LobeEditor::handleLabels(const HemisphereMapping& m) const {
+  QVector<HandleLabel> labels;
+  const int t = shownTexel();
+  if (!doc_->hasProject() || t < 0) return labels;
+  const ParameterLayout L = doc_->layout();
+  const std::vector<double> x = doc_->texelParams(t);
+  const QFontMetricsF fm{QFont()};
+  std::vector<QPointF> anchors;
+  std::vector<QSizeF> sizes;
+  // The current lobe's labels first: they get the places nearest their handles.
+  std::vector<int> order;
+  if (currentLobe() >= 0 && currentLobe() < L.J) order.push_back(currentLobe());
+  for (int j = 0; j < L.J; ++j)
+    if (j != currentLobe()) order.push_back(j);
+  for (int j : order)
+    for (int n = 0; n < L.Np; ++n) {
+      HandleLabel h;
+      h.j = j;
+      h.n = n;
+      h.anchor = m.toPixel(handleDirection(L, x.data(), j, n));
+      h.text = QString("%1.%2").arg(j + 1).arg(n + 1) +
+               (unitCentre(L, x.data(), j, n).z() < 0.0 ? "\u2193" : "");
+      anchors.push_back(h.anchor);
+      sizes.push_back(QSizeF(fm.horizontalAdvance(h.text) + 2, fm.height()));
+      labels.push_back(h);
+    }
+  // Inside the overlay's clip (the disc and 8 px), clear of the 6 px handles.
+  const std::vector<LabelPlacement> placed =
+      layoutLabels(anchors, sizes, m.centre(), m.radiusPx() + 8.0, 6.0);
+  for (qsizetype i = 0; i < labels.size(); ++i) {
+    labels[i].box = placed[std::size_t(i)].box;
+    labels[i].detached = placed[std::size_t(i)].detached;
+  }
+  return labels;
+}
 
 HemisphereOverlay* LobeEditor::overlay() const {
   return overlay_.get();
@@ -390,6 +492,41 @@ void LobeEditor::setValue(int J, int Np, double* x, Field f, double v) {
   }
 }
 
+double LobeEditor::intensity(const double* mu, double fallback) {
+  const double i = std::max({std::abs(mu[0]), std::abs(mu[1]), std::abs(mu[2])});
+  return i > 0 ? i : fallback;
+}
+
+QColor LobeEditor::chroma(const double* mu, double intensity) {
+  return swatch(mu, 1.0 / intensity);
+}
+
+std::array<double, 3> LobeEditor::muOfChroma(const QColor& c, double intensity) {
+  return {intensity * linearOf(c.red()), intensity * linearOf(c.green()),
+          intensity * linearOf(c.blue())};
+}
+
+void LobeEditor::pickColour(int j) {
+  const int t = shownTexel();
+  if (!doc_->hasProject() || doc_->busy() || t < 0 || j < 0 || j >= doc_->layout().J) return;
+  const ParameterLayout L = doc_->layout();
+  const std::vector<double> x = doc_->texelParams(t);
+  const double* mu = x.data() + L.mu(j, 0);
+  const double i = intensity(mu, std::max(doc_->inputMax(), 1e-6));
+  QColorDialog dialog(chroma(mu, i), this);
+  dialog.setObjectName("lobeColourDialog");
+  dialog.setOption(QColorDialog::DontUseNativeDialog);
+  dialog.setWindowTitle(tr("Colour of lobe %1 (at its intensity %2; a darker colour dims it)")
+                            .arg(j + 1)
+                            .arg(i, 0, 'g', 4));
+  if (dialog.exec() != QDialog::Accepted) return;
+  const std::array<double, 3> m = muOfChroma(dialog.selectedColor(), i);
+  apply({{Field{Field::Mu, j, 0, 0}, m[0]},
+         {Field{Field::Mu, j, 0, 1}, m[1]},
+         {Field{Field::Mu, j, 0, 2}, m[2]}},
+        tr("Colour of lobe %1").arg(j + 1));
+}
+
 std::pair<double, double> LobeEditor::range(Field f) const {
   if (!doc_->hasProject()) return {-1e9, 1e9};
   const FitSettings& s = doc_->project().settings;
@@ -424,12 +561,29 @@ int LobeEditor::currentLobe() const {
 }
 
 void LobeEditor::setCurrentLobe(int j) {
-  if (j == lobes_->currentRow()) return;
+  if (j != lobes_->currentRow()) {
+    const bool was = updating_;
+    updating_ = true;
+    lobes_->setCurrentCell(j, std::max(0, lobes_->currentColumn()));
+    updating_ = was;
+  }
+  syncLobeButtons();
+  if (doc_->hasProject() && shownTexel() >= 0)
+    crossSection_->setLobe(doc_->layout(), doc_->texelParams(shownTexel()), currentLobe());
+  emit overlayChanged();
+}
+
+void LobeEditor::syncLobeButtons() {
   const bool was = updating_;
   updating_ = true;
-  lobes_->setCurrentCell(j, std::max(0, lobes_->currentColumn()));
+  const int j = currentLobe();
+  // Solo and hide are view state: they work while a fit runs too.
+  solo_->setEnabled(doc_->hasProject() && j >= 0);
+  hide_->setEnabled(doc_->hasProject() && j >= 0);
+  showAll_->setEnabled(doc_->hasProject() && !doc_->showsEveryLobe());
+  solo_->setChecked(j >= 0 && doc_->lobeSoloed(j));
+  hide_->setChecked(j >= 0 && doc_->lobeHidden(j));
   updating_ = was;
-  emit overlayChanged();
 }
 
 void LobeEditor::apply(const QVector<QPair<Field, double>>& edits, const QString& text,
@@ -459,8 +613,16 @@ void LobeEditor::apply(const QVector<QPair<Field, double>>& edits, const QString
     refresh();  // a typed value that changed nothing shows the stored one again
     return;
   }
+  // The SE ratio before this edit (a drag's: before the whole drag), for its effect.
+  if (session == 0 || session != seSession_ || seTexel_ != ref) {
+    seBefore_ = doc_->texelSeRatioPercent(ref);
+    seTexel_ = ref;
+  }
+  seSession_ = session;
   doc_->undoStack()->push(
       new SetParamsCommand(doc_, targets, std::move(before), std::move(after), text, session));
+  seIndex_ = doc_->undoStack()->index();
+  refreshSeRatio();  // with the edit's change (the push refreshed before seIndex_ was set)
   emit overlayChanged();
 }
 
@@ -505,6 +667,23 @@ void LobeEditor::updateEnabled() {
   slider_->setEnabled(ok && haveSliderField_);
   refit_->setEnabled(ok);
   applyMode_->setEnabled(ok);
+  syncLobeButtons();
+}
+
+void LobeEditor::refreshSeRatio() {
+  const int t = shownTexel();
+  if (!doc_->hasProject() || t < 0) return;
+  // The edit's effect as it happens: the change from before the last edit (a
+  // drag's from before the drag) of this texel, while that edit is the undo
+  // stack's last done step.
+  const double se = doc_->texelSeRatioPercent(t);
+  const bool effect = seTexel_ == t && doc_->undoStack()->index() == seIndex_;
+  seLabel_->setText(effect ? tr("%1 %   (%2%3 from %4 % before the edit)")
+                                 .arg(se, 0, 'f', 4)
+                                 .arg(se >= seBefore_ ? "+" : "\u2212")
+                                 .arg(std::abs(se - seBefore_), 0, 'f', 4)
+                                 .arg(seBefore_, 0, 'f', 4)
+                           : QString("%1 %").arg(se, 0, 'f', 4));
 }
 
 void LobeEditor::refresh() {
@@ -517,6 +696,8 @@ void LobeEditor::refresh() {
     texelLabel_->setText(doc_->hasProject() ? tr("pick a texel") : tr("no fitted project"));
     seLabel_->clear();
     targetLabel_->clear();
+    visibilityLabel_->clear();
+    crossSection_->setLobe(ParameterLayout{}, {}, -1);
     constraintLabel_->clear();
     updating_ = was;
     updateEnabled();
@@ -548,7 +729,12 @@ void LobeEditor::refresh() {
     const QColor colour = swatch(x.data() + L.mu(j, 0), scale);
     sw->setBackground(colour);
     sw->setForeground(colour.lightnessF() < 0.5 ? Qt::white : Qt::black);
-    sw->setText(QString::number(j + 1));
+    // The swatch marks a soloed (S) or hidden (H) lobe; one not shown is struck out.
+    sw->setText(QString::number(j + 1) + (doc_->lobeSoloed(j) ? " S" : "") +
+                (doc_->lobeHidden(j) ? " H" : ""));
+    QFont font = sw->font();
+    font.setStrikeOut(!doc_->lobeShown(j));
+    sw->setFont(font);
     for (int c = 1; c < columns; ++c)
       lobes_->item(j, c)->setData(Qt::EditRole, value(L.J, L.Np, x.data(), fieldAt(lobes_, j, c)));
   }
@@ -563,7 +749,8 @@ void LobeEditor::refresh() {
     }
   const int W = doc_->width();
   texelLabel_->setText(tr("(%1, %2)").arg(t % W).arg(t / W));
-  seLabel_->setText(QString("%1 %").arg(doc_->texelSeRatioPercent(t), 0, 'f', 4));
+  refreshSeRatio();
+  crossSection_->setLobe(L, x, currentLobe());
   constraintLabel_->setText(
       doc_->project().settings.editable
           ? tr("Editable fit: colours >= 0, bandwidths >= %1, centres above the horizon; "
@@ -572,6 +759,16 @@ void LobeEditor::refresh() {
           : tr("Unconstrained fit: lobes may cancel each other (negative colours) or grow away "
                "from their centres (negative bandwidths), so one lobe's edit can move the texel "
                "far; fit with \"editable lobes\" for lobes to edit one at a time"));
+  QStringList shown;
+  for (int j = 0; j < L.J; ++j)
+    if (doc_->lobeShown(j)) shown << QString::number(j + 1);
+  visibilityLabel_->setText(
+      doc_->showsEveryLobe()
+          ? QString()
+          : tr("The views show lobe(s) %1 of %2 (the SE ratio is the whole model's)")
+                .arg(shown.isEmpty() ? tr("none") : shown.join(", "))
+                .arg(L.J));
+  syncLobeButtons();
   const int targets = int(doc_->editTargets().size());
   targetLabel_->setText(targets > 1 ? tr("Edits apply to the %1 selected texels, as %2; the "
                                          "table shows texel (%3, %4) of them")

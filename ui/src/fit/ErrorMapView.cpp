@@ -8,6 +8,7 @@
 #include "lobe/model/SrbfReference.h"
 #include "lobe/ui/StudioDocument.h"
 #include "lobe/ui/fit/FitController.h"
+#include "lobe/ui/views/FalseColour.h"
 
 namespace lobe::ui {
 
@@ -17,21 +18,6 @@ namespace {
 // the per-texel E_err runs on the GUI thread, a few milliseconds per texel at
 // J = 8, Np = 3 on the 6561 pairs of UBO2003.
 constexpr int kMaxLiveTexels = 8;
-
-// A perceptually ordered dark-blue -> yellow ramp (viridis' end points and
-// three interior stops), t in [0, 1].
-QColor ramp(double t) {
-  static const QColor stops[5] = {QColor(68, 1, 84), QColor(59, 82, 139), QColor(33, 145, 140),
-                                  QColor(94, 201, 98), QColor(253, 231, 37)};
-  t = std::clamp(t, 0.0, 1.0) * 4.0;
-  const int i = std::min(3, int(t));
-  const double f = t - i;
-  const QColor& a = stops[i];
-  const QColor& b = stops[i + 1];
-  return QColor(int(a.red() + f * (b.red() - a.red())),
-                int(a.green() + f * (b.green() - a.green())),
-                int(a.blue() + f * (b.blue() - a.blue())));
-}
 
 // The smallest E_err drawn: log10 of 0 is -inf, and below 1e-12 of the largest
 // the difference is float round-off.
@@ -135,7 +121,7 @@ void ErrorMapView::rebuildImage() {
   for (int y = 0; y < h_; ++y)
     for (int x = 0; x < w_; ++x) {
       const double e = std::max(double(errors_[y * w_ + x]), floor);
-      image_.setPixelColor(x, y, ramp((std::log10(e) - logMin_) / span));
+      image_.setPixelColor(x, y, falseColour((std::log10(e) - logMin_) / span));
     }
   update();
 }
@@ -164,12 +150,8 @@ void ErrorMapView::paintEvent(QPaintEvent*) {
                     : tr("E_err, level %1 (%2x%3)").arg(level_ + 1).arg(w_).arg(h_));
   // The colour bar: log10 E_err from bottom (min) to top (max).
   const QRect bar(width() - 70, 10, 14, std::max(20, height() - 40));
-  for (int y = 0; y < bar.height(); ++y)
-    p.fillRect(bar.left(), bar.bottom() - y, bar.width(), 1, ramp(double(y) / bar.height()));
-  p.drawRect(bar);
   const auto label = [](double v) { return QString::number(std::pow(10.0, v), 'g', 3); };
-  p.drawText(bar.right() + 3, bar.top() + 10, label(logMax_));
-  p.drawText(bar.right() + 3, bar.bottom(), label(logMin_));
+  drawColourBar(p, bar, label(logMax_), label(logMin_));
 }
 
 void ErrorMapView::mousePressEvent(QMouseEvent* event) {

@@ -1,6 +1,7 @@
 #include "lobe/ui/views/BtfView.h"
 
 #include <QButtonGroup>
+#include <QComboBox>
 #include <QDoubleSpinBox>
 #include <QHBoxLayout>
 #include <QLabel>
@@ -18,6 +19,7 @@
 #include "lobe/model/SrbfReference.h"
 #include "lobe/ui/StudioDocument.h"
 #include "lobe/ui/views/DirectionPicker.h"
+#include "lobe/ui/views/FalseColour.h"
 #include "lobe/ui/views/ToneMap.h"
 
 namespace lobe::ui {
@@ -81,10 +83,20 @@ BtfView::BtfView(StudioDocument* document, QWidget* parent) : QWidget(parent), d
       modeButton(tr("Difference"), tr("|\u03c1 \u2212 \u03c1\u0302| times the gain (3)"), this);
   raw->setObjectName("modeRaw");
   fitted->setObjectName("modeFitted");
+  auto* error = modeButton(tr("Error"), tr("The error in false colour, with its scale (4)"), this);
   diff->setObjectName("modeDifference");
+  error->setObjectName("modeError");
   modes_->addButton(raw, int(DisplayMode::Raw));
   modes_->addButton(fitted, int(DisplayMode::Fitted));
   modes_->addButton(diff, int(DisplayMode::Difference));
+  modes_->addButton(error, int(DisplayMode::Error));
+  measure_ = new QComboBox(this);
+  measure_->setObjectName("errorMeasure");
+  measure_->addItem(tr("|\u03c1 \u2212 \u03c1\u0302|"));
+  measure_->addItem(tr("relative %"));
+  measure_->setToolTip(
+      tr("Error mode: the RMS over R, G, B of \u03c1 \u2212 \u03c1\u0302 in the input's units, "
+         "or that relative to the RMS of \u03c1, in percent"));
 
   gain_ = new QDoubleSpinBox(this);
   gain_->setObjectName("differenceGain");
@@ -132,6 +144,8 @@ BtfView::BtfView(StudioDocument* document, QWidget* parent) : QWidget(parent), d
   bar->addWidget(fitted);
   bar->addWidget(diff);
   bar->addWidget(gain_);
+  bar->addWidget(error);
+  bar->addWidget(measure_);
   bar->addSeparator();
   bar->addWidget(new QLabel(tr("Exposure "), this));
   bar->addWidget(exposureSlider_);
@@ -156,6 +170,14 @@ BtfView::BtfView(StudioDocument* document, QWidget* parent) : QWidget(parent), d
   side->addWidget(lightPicker_);
   side->addWidget(viewPicker_);
   side->addWidget(pairLabel_);
+  metricsLabel_ = new QLabel(this);
+  metricsLabel_->setObjectName("pairMetrics");
+  metricsLabel_->setWordWrap(true);
+  metricsLabel_->setToolTip(
+      tr("The chosen pair over every texel and channel: RMSE, the relative squared error "
+         "\u03a3(\u03c1 \u2212 \u03c1\u0302)\u00b2 / \u03a3\u03c1\u00b2 and the largest "
+         "|\u03c1 \u2212 \u03c1\u0302|"));
+  side->addWidget(metricsLabel_);
   side->addStretch(1);
 
   auto* body = new QHBoxLayout;
@@ -168,6 +190,8 @@ BtfView::BtfView(StudioDocument* document, QWidget* parent) : QWidget(parent), d
 
   connect(modes_, &QButtonGroup::idClicked, this,
           [this](int id) { document_->setDisplayMode(DisplayMode(id)); });
+  connect(measure_, &QComboBox::currentIndexChanged, this,
+          [this](int i) { setErrorMeasure(ErrorMeasure(i)); });
   connect(gain_, &QDoubleSpinBox::valueChanged, this,
           [this](double v) { document_->setDifferenceGain(v); });
   connect(exposure_, &QDoubleSpinBox::valueChanged, this,
@@ -188,6 +212,9 @@ BtfView::BtfView(StudioDocument* document, QWidget* parent) : QWidget(parent), d
   connect(document_, &StudioDocument::projectChanged, this, &BtfView::rebuild);
   connect(document_, &StudioDocument::pairChanged, this, &BtfView::rebuild);
   connect(document_, &StudioDocument::parametersChanged, this, &BtfView::updateFitted);
+  connect(document_, &StudioDocument::lobeVisibilityChanged, this, [this] {
+    if (!fitted_.empty()) updateEveryFitted();
+  });
   connect(document_, &StudioDocument::displayChanged, this, [this] {
     syncControls();
     rebuildImage();
@@ -203,7 +230,9 @@ QWidget* BtfView::canvas() const {
 }
 
 void BtfView::syncControls() {
-  const QSignalBlocker b1(gain_), b2(exposure_), b3(exposureSlider_), b4(gamma_);
+  const QSignalBlocker b1(gain_), b2(exposure_), b3(exposureSlider_), b4(gamma_), b5(measure_);
+  measure_->setCurrentIndex(int(errorMeasure_));
+  measure_->setEnabled(document_->displayMode() == DisplayMode::Error);
   if (auto* b = modes_->button(int(document_->displayMode()))) b->setChecked(true);
   gain_->setValue(document_->differenceGain());
   gain_->setEnabled(document_->displayMode() == DisplayMode::Difference);
@@ -233,9 +262,7 @@ void BtfView::rebuild() {
                             .arg(v.phiDeg, 0, 'f', 1));
     if (document_->hasProject()) {
       fitted_.resize(raw_.size());
-      QVector<int> all(document_->width() * document_->height());
-      std::iota(all.begin(), all.end(), 0);
-      updateFitted(all);
+      updateEveryFitted();
       return;  // updateFitted rebuilt the image
     }
   } else {
@@ -244,19 +271,84 @@ void BtfView::rebuild() {
   rebuildImage();
 }
 
+void BtfView::updateEveryFitted() {
+  QVector<int> all(document_->width() * document_->height());
+  std::iota(all.begin(), all.end(), 0);
+  updateFitted(all);
+}
+
 void BtfView::updateFitted(const QVector<int>& texels) {
   if (!document_->hasProject() || fitted_.empty()) return rebuild();
   const Sampling& S = document_->sampling();
   const Eigen::Vector3d l = S.lights()[std::size_t(document_->lightIndex())].w;
   const Eigen::Vector3d v = S.views()[std::size_t(document_->viewIndex())].w;
   const ParameterLayout L = document_->layout();
-  const std::size_t n = std::size_t(L.size());
-  const double* params = document_->project().params.data();
   for (int t : texels) {
-    const Eigen::Vector3d rgb = model::evaluate(L, params + std::size_t(t) * n, l, v);  // Eq. (8)
+    // The shown lobes only (solo and hide in the lobe editor).
+    const std::vector<double> x = document_->shownParams(t);
+    const Eigen::Vector3d rgb = model::evaluate(L, x.data(), l, v);  // Eq. (8)
     for (int c = 0; c < 3; ++c) fitted_[std::size_t(t) * 3 + c] = float(rgb[c]);
   }
   rebuildImage();
+}
+
+void BtfView::setErrorMeasure(ErrorMeasure measure) {
+  if (measure == errorMeasure_) return;
+  errorMeasure_ = measure;
+  syncControls();
+  rebuildImage();
+}
+
+QString BtfView::errorUnit() const {
+  return errorMeasure_ == ErrorMeasure::Relative ? tr("% of |\u03c1|")
+                                                 : tr("|\u03c1 \u2212 \u03c1\u0302| (input units)");
+}
+
+double BtfView::errorAt(int x, int y) const {
+  if (fitted_.empty()) return 0.0;
+  const std::size_t i = (std::size_t(y) * document_->width() + x) * 3;
+  double d2 = 0.0, r2 = 0.0;
+  for (int c = 0; c < 3; ++c) {
+    const double d = double(raw_[i + c]) - double(fitted_[i + c]);
+    d2 += d * d;
+    r2 += double(raw_[i + c]) * double(raw_[i + c]);
+  }
+  const double rms = std::sqrt(d2 / 3.0);
+  if (errorMeasure_ == ErrorMeasure::Absolute) return rms;
+  return 100.0 * rms / std::max(std::sqrt(r2 / 3.0), relativeFloor_);
+}
+
+void BtfView::updateMetrics() {
+  metrics_ = {};
+  errorScale_ = 0.0;
+  relativeFloor_ = 0.0;
+  if (fitted_.empty() || raw_.empty()) {
+    metricsLabel_->setText(document_->hasInput() ? tr("(not fitted)") : QString());
+    return;
+  }
+  double d2 = 0.0, r2 = 0.0, rmsMax = 0.0;
+  for (std::size_t i = 0; i < raw_.size(); ++i) {
+    const double d = double(raw_[i]) - double(fitted_[i]);
+    d2 += d * d;
+    r2 += double(raw_[i]) * double(raw_[i]);
+    metrics_.maxAbs = std::max(metrics_.maxAbs, std::abs(d));
+  }
+  const int w = document_->width(), h = document_->height();
+  for (std::size_t t = 0; t < raw_.size() / 3; ++t) {
+    const float* r = raw_.data() + 3 * t;
+    rmsMax = std::max(
+        rmsMax, std::sqrt((double(r[0]) * r[0] + double(r[1]) * r[1] + double(r[2]) * r[2]) / 3.0));
+  }
+  relativeFloor_ = std::max(1e-3 * rmsMax, 1e-30);
+  metrics_.rmse = std::sqrt(d2 / double(raw_.size()));
+  metrics_.relativeSePercent = r2 > 0 ? 100.0 * d2 / r2 : 0.0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) errorScale_ = std::max(errorScale_, errorAt(x, y));
+  metricsLabel_->setText(
+      tr("This pair:\nRMSE %1\nrel. SE %2 %\nmax |\u03c1 \u2212 \u03c1\u0302| %3")
+          .arg(metrics_.rmse, 0, 'g', 4)
+          .arg(metrics_.relativeSePercent, 0, 'f', 3)
+          .arg(metrics_.maxAbs, 0, 'g', 4));
 }
 
 bool BtfView::showsImage() const {
@@ -270,6 +362,8 @@ Eigen::Vector3d BtfView::shownValue(int x, int y) const {
   if (document_->displayMode() == DisplayMode::Raw) return rho;
   const Eigen::Vector3d fit(fitted_[i], fitted_[i + 1], fitted_[i + 2]);
   if (document_->displayMode() == DisplayMode::Fitted) return fit;
+  if (document_->displayMode() == DisplayMode::Error)
+    return Eigen::Vector3d::Constant(errorAt(x, y));
   return differenceShown(rho, fit, document_->differenceGain());
 }
 
@@ -282,7 +376,15 @@ void BtfView::rebuildImage() {
   const int w = document_->width(), h = document_->height();
   image_ = QImage(w, h, QImage::Format_RGB32);
   image_.fill(QColor(0, 0, 0));
-  if (showsImage()) {
+  updateMetrics();
+  if (showsImage() && document_->displayMode() == DisplayMode::Error) {
+    // Linear from 0 to the pair's largest error (the colour bar's top).
+    const double scale = errorScale_ > 0 ? 1.0 / errorScale_ : 0.0;
+    for (int y = 0; y < h; ++y) {
+      auto* line = reinterpret_cast<QRgb*>(image_.scanLine(y));
+      for (int x = 0; x < w; ++x) line[x] = falseColour(errorAt(x, y) * scale).rgb();
+    }
+  } else if (showsImage()) {
     const ToneMap tone = ToneMap::of(*document_);
     for (int y = 0; y < h; ++y) {
       auto* line = reinterpret_cast<QRgb*>(image_.scanLine(y));
@@ -343,6 +445,15 @@ void BtfView::paintCanvas(QPainter& p) {
     p.setPen(QColor(200, 200, 200));
     p.drawText(target, Qt::AlignCenter | Qt::TextWordWrap,
                tr("No fitted project:\nrun a fit (F5) or open a .lobe"));
+  }
+  if (showsImage() && document_->displayMode() == DisplayMode::Error) {
+    // The scale: 0 at the bottom, the pair's largest error at the top, and the unit.
+    const QRect bar(r.right() - 84, 24, 14, std::max(40, r.height() - 60));
+    p.fillRect(QRect(bar.left() - 8, bar.top() - 8, 92, bar.height() + 36),
+               QColor(38, 38, 42, 220));
+    p.setPen(QColor(220, 220, 220));
+    drawColourBar(p, bar, QString::number(errorScale_, 'g', 3), "0");
+    p.drawText(QRect(r.right() - 200, bar.bottom() + 4, 196, 20), Qt::AlignRight, errorUnit());
   }
   p.setRenderHint(QPainter::Antialiasing, true);
   const QRect sel = document_->selection();

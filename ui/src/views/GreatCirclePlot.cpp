@@ -43,6 +43,7 @@ GreatCirclePlot::GreatCirclePlot(StudioDocument* document, QWidget* parent)
   connect(document_, &StudioDocument::pickedTexelChanged, this, [this] { update(); });
   connect(document_, &StudioDocument::pairChanged, this, [this] { update(); });
   connect(document_, &StudioDocument::parametersChanged, this, [this] { update(); });
+  connect(document_, &StudioDocument::lobeVisibilityChanged, this, [this] { update(); });
 }
 
 void GreatCirclePlot::setRole(HemisphereRole role) {
@@ -101,7 +102,7 @@ std::vector<GreatCirclePlot::Sample> GreatCirclePlot::measuredSamples() const {
 }
 
 Eigen::Vector3d GreatCirclePlot::fittedAt(double tDeg) const {
-  const std::vector<double> x = document_->texelParams(document_->pickedTexel());
+  const std::vector<double> x = document_->shownParams(document_->pickedTexel());
   const Eigen::Vector3d w = pointAt(tDeg);
   if (role_ == HemisphereRole::Light)
     return model::evaluate(document_->layout(), x.data(), w, chosenView(*document_).w);

@@ -33,6 +33,7 @@ HemisphereView::HemisphereView(StudioDocument* document, HemisphereRole role, Co
       invalidate();
     }
   });
+  connect(document_, &StudioDocument::lobeVisibilityChanged, this, texelChanged);
   connect(document_, &StudioDocument::pairChanged, this, [this] { invalidate(); });
   // The display mode is the BTF view's: only the tone curve and the gain
   // change what a disc shows (a mode switch would redraw six discs for nothing).
@@ -108,7 +109,8 @@ void HemisphereView::refreshTexel() {
   params_.clear();
   if (texel_ < 0) return;
   raw_ = document_->rawAbrdf(texel_);
-  if (document_->hasProject()) params_ = document_->texelParams(texel_);
+  // The shown lobes only (solo and hide in the lobe editor).
+  if (document_->hasProject()) params_ = document_->shownParams(texel_);
 }
 
 Eigen::Vector3d HemisphereView::sampleValue(int i) const {

@@ -78,6 +78,10 @@ PreviewView::PreviewView(StudioDocument* document, QWidget* parent)
   connect(document_, &StudioDocument::parametersChanged, this, [this] {
     if (!parameterThrottle_.isActive()) parameterThrottle_.start();
   });
+  connect(document_, &StudioDocument::lobeVisibilityChanged, this, [this] {
+    parametersDirty_ = true;
+    update();
+  });
   connect(document_, &StudioDocument::inputChanged, this, [this] {
     rawDirty_ = true;
     update();
@@ -243,11 +247,13 @@ void PreviewView::initializeGL() {
 
 // Reading every measured pair can take seconds: it runs on a pool thread, and the
 // data is uploaded by the paint after it arrives. A newer request (another input)
-// makes an older one's result stale.
+// makes an older one's result stale. It reads the document's texel store (the
+// mapped file the views show), not the input again: a generated input would be
+// generated a second time, an image folder decoded again.
 void PreviewView::startMeasuredRead() {
   const int request = ++measuredRequest_;
   measuredLoading_ = true;
-  const std::string input = document_->inputSpec().toStdString();
+  const std::string input = document_->store().path();
   QPointer<PreviewView> self(this);
   QThreadPool::globalInstance()->start([self, request, input] {
     auto data = std::make_shared<gpu::MeasuredData>();
@@ -271,10 +277,22 @@ void PreviewView::startMeasuredRead() {
   });
 }
 
+Project PreviewView::shownProject() const {
+  // Solo and hide in the lobe editor: every level with the lobes not shown at mu = 0.
+  Project p = document_->project();
+  document_->maskToShownLobes(p.params);
+  for (ProjectLevel& level : p.levels) document_->maskToShownLobes(level.params);
+  return p;
+}
+
 void PreviewView::ensureResources() {
+  // Anything uploaded here changes what the next frame shows.
+  if (parametersDirty_ || (rawDirty_ && sideBySide_) || measured_ || !meshUploaded_ ||
+      glMeshKind_ != mesh_)
+    ++resourceVersion_;
   if (parametersDirty_) {
     if (document_->hasProject()) {
-      const gpu::ParameterMips mips = gpu::ParameterMips::fromProject(document_->project());
+      const gpu::ParameterMips mips = gpu::ParameterMips::fromProject(shownProject());
       scene_->setParameters(&mips);
     } else {
       scene_->setParameters(nullptr);
@@ -334,7 +352,31 @@ void PreviewView::paintMessage(QPainter& p, const QRect& area, const QString& te
   p.drawText(area.adjusted(16, 16, -16, -16), Qt::AlignCenter | Qt::TextWordWrap, text);
 }
 
+std::vector<double> PreviewView::frameKey() const {
+  std::vector<double> k = {double(width()),          double(height()),
+                           devicePixelRatioF(),      double(int(mesh_)),
+                           double(int(mode_)),       double(sideBySide_),
+                           double(lightCount_),      tiling_,
+                           document_->exposure(),    document_->gamma(),
+                           double(measuredLoading_), double(resourceVersion_)};
+  for (const Light& l : lights_) k.insert(k.end(), {l.elevationDeg, l.azimuthDeg, l.irradiance});
+  for (const Eigen::Vector3f& v : {camera_.eye, camera_.target, camera_.up})
+    k.insert(k.end(), {double(v.x()), double(v.y()), double(v.z())});
+  k.push_back(double(camera_.fovYDeg));
+  return k;
+}
+
 void PreviewView::paintGL() {
+  // A paint that nothing shown has changed for (a repaint the window asked
+  // for) shows the last frame again: on a software GL a render takes a second.
+  const bool resourcesPending = parametersDirty_ || (rawDirty_ && sideBySide_) || measured_ ||
+                                !meshUploaded_ || glMeshKind_ != mesh_;
+  if (!composed_.isNull() && !resourcesPending && composedKey_ == frameKey()) {
+    ++reusedFrames_;
+    QPainter gl(this);
+    gl.drawImage(rect(), composed_);
+    return;
+  }
   const qreal dpr = devicePixelRatioF();
   const int w = std::max(1, int(width() * dpr)), h = std::max(1, int(height() * dpr));
   const bool split = sideBySide_;
@@ -379,6 +421,9 @@ void PreviewView::paintGL() {
   }
   QPainter gl(this);
   gl.drawImage(rect(), frame);
+  // Kept only for a frame of a working scene: a problem's message is cheap to draw.
+  composed_ = scene_ && problem_.isEmpty() ? frame : QImage();
+  composedKey_ = frameKey();
 }
 
 void PreviewView::paintFrame(QPainter& p, bool split, const QString& fittedNote,

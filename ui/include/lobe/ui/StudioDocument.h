@@ -10,6 +10,7 @@
 
 #include <QObject>
 #include <QRect>
+#include <QSet>
 #include <QString>
 #include <QUndoStack>
 #include <QVector>
@@ -24,7 +25,8 @@
 
 namespace lobe::ui {
 
-enum class DisplayMode { Raw, Fitted, Difference };
+// Error: |rho - rho^| per texel in false colour with its scale (BtfView).
+enum class DisplayMode { Raw, Fitted, Difference, Error };
 
 class StudioDocument : public QObject {
   Q_OBJECT
@@ -69,8 +71,28 @@ class StudioDocument : public QObject {
   std::vector<double> texelParams(int texel) const;
   // rho^_t(k) of Eq. (8)/(11) for every pair of the sampling, K x 3 floats.
   std::vector<float> fittedAbrdf(int texel) const;
-  // The texel's SE ratio in percent (Eq. (21) restricted to one texel).
+  // The texel's SE ratio in percent (Eq. (21) restricted to one texel), of the
+  // whole model whatever lobes are soloed or hidden.
   double texelSeRatioPercent(int texel) const;
+
+  // ---- Solo and hide of lobes (view state: no undo step, not saved) ---------
+  // The views show the soloed lobes (every lobe when none is soloed) less the
+  // hidden ones; lobe j is the same index at every texel. shownParams is a
+  // texel's parameters with mu_j = 0 for every lobe not shown, so that
+  // model::evaluate of it is the sum of the shown lobes' mu_j G_j (Eq. (8)).
+  bool lobeSoloed(int j) const { return solo_.contains(j); }
+  bool lobeHidden(int j) const { return hidden_.contains(j); }
+  bool lobeShown(int j) const {
+    return (solo_.isEmpty() || solo_.contains(j)) && !hidden_.contains(j);
+  }
+  bool showsEveryLobe() const;
+  void setLobeSoloed(int j, bool on);
+  void setLobeHidden(int j, bool on);
+  void showEveryLobe();
+  std::vector<double> shownParams(int texel) const;
+  // Zeroes mu_j of the lobes not shown in packed parameter vectors (any count
+  // of texels of layout().size() values each).
+  void maskToShownLobes(std::vector<double>& packed) const;
 
   // A new project (a fit's result or an opened file). The undo history is
   // cleared unless keepHistory (a refit is itself an undoable command).
@@ -139,6 +161,7 @@ class StudioDocument : public QObject {
   // which must not happen inside one of its commands. The modified flag
   // follows the stack's clean state.
   void restoreProject(std::optional<Project> project) {
+    keepLobeVisibilityFor(project ? project->settings.lobes : 0);
     project_ = std::move(project);
     emit projectChanged();
   }
@@ -155,9 +178,13 @@ class StudioDocument : public QObject {
   void busyChanged(bool busy);
   // applyViewState set cameraState() from a saved project.
   void cameraRestored();
+  // A lobe was soloed, hidden or shown again.
+  void lobeVisibilityChanged();
 
  private:
   void requireIdle(const char* what) const;
+  // Solo and hide name lobes of the project's J: a project of another J clears them.
+  void keepLobeVisibilityFor(int lobes);
 
   QString inputSpec_;
   std::shared_ptr<Pyramid> pyramid_;
@@ -173,6 +200,7 @@ class StudioDocument : public QObject {
   DisplayMode mode_ = DisplayMode::Raw;
   double exposure_ = 0.0, gamma_ = 2.2, differenceGain_ = 4.0;
   std::vector<float> camera_;
+  QSet<int> solo_, hidden_;
 };
 
 }  // namespace lobe::ui

@@ -1,7 +1,10 @@
 #pragma once
 // The BTF view: the texture at the chosen (light, view) pair, as
 // measured, fitted (rho^ of Eq. (8)/(11) per texel) or their difference x N
-// (the paper's Fig. 2), through the document's exposure and gamma. Two small
+// (the paper's Fig. 2), through the document's exposure and gamma, or the
+// error in false colour with its scale (absolute |rho - rho^| in the input's
+// units, or relative to |rho| in percent). Beside it, the pair's error metrics
+// (RMSE, relative SE, max |rho - rho^|), as tev shows for a comparison. Two small
 // hemisphere pickers choose the pair. A click picks a texel, a drag selects a
 // region; the wheel zooms about the cursor with nearest-neighbour
 // magnification, a middle- or right-button drag pans.
@@ -13,6 +16,7 @@
 
 class QAbstractButton;
 class QButtonGroup;
+class QComboBox;
 class QDoubleSpinBox;
 class QLabel;
 class QSlider;
@@ -36,6 +40,25 @@ class BtfView : public QWidget {
   // False when the mode needs a project and there is none.
   bool showsImage() const;
 
+  // The Error mode's measure at a texel: the RMS over R, G, B of rho - rho^
+  // (Absolute, in the input's units), or that over the RMS of rho (Relative,
+  // in percent; rho below 1e-3 of the pair's largest counts as that floor).
+  enum class ErrorMeasure { Absolute, Relative };
+  ErrorMeasure errorMeasure() const { return errorMeasure_; }
+  void setErrorMeasure(ErrorMeasure measure);
+  double errorAt(int x, int y) const;
+  // The top of the Error mode's colour bar (the largest errorAt of the pair)
+  // and its unit.
+  double errorScale() const { return errorScale_; }
+  QString errorUnit() const;
+  // Over every texel and channel of the chosen pair: sqrt(mean (rho - rho^)^2),
+  // 100 sum (rho - rho^)^2 / sum rho^2 (Eq. (21) at this pair alone, its
+  // weight cancels) and max |rho - rho^|. Zero without a project.
+  struct PairMetrics {
+    double rmse = 0.0, relativeSePercent = 0.0, maxAbs = 0.0;
+  };
+  PairMetrics pairMetrics() const { return metrics_; }
+
   // The canvas the image is drawn on and the mapping between its pixels and
   // texel coordinates (texel (x, y) covers [x, x + 1) x [y, y + 1)).
   QWidget* canvas() const;
@@ -57,7 +80,9 @@ class BtfView : public QWidget {
 
   void rebuild();
   void updateFitted(const QVector<int>& texels);
+  void updateEveryFitted();
   void rebuildImage();
+  void updateMetrics();
   void syncControls();
   void canvasPress(QMouseEvent* e);
   void canvasMove(QMouseEvent* e);
@@ -77,10 +102,16 @@ class BtfView : public QWidget {
   QDoubleSpinBox* gamma_ = nullptr;
   QLabel* zoomLabel_ = nullptr;
   QLabel* pairLabel_ = nullptr;
+  QLabel* metricsLabel_ = nullptr;
+  QComboBox* measure_ = nullptr;
 
   std::vector<float> raw_;     // W H x 3, the chosen pair
   std::vector<float> fitted_;  // W H x 3, empty without a project
   QImage image_;
+  ErrorMeasure errorMeasure_ = ErrorMeasure::Absolute;
+  double errorScale_ = 0.0;
+  double relativeFloor_ = 0.0;  // the floor of |rho| of the Relative measure
+  PairMetrics metrics_;
 
   double zoom_ = 1.0;
   QPointF origin_;  // canvas pixel of texel (0, 0)'s corner

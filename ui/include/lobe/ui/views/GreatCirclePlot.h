@@ -39,7 +39,8 @@ class GreatCirclePlot : public QWidget {
   };
   // Measured directions within kToleranceDeg of the circle, by t.
   std::vector<Sample> measuredSamples() const;
-  // rho^ with the moving direction at w(t); the project must be open.
+  // rho^ of the shown lobes (StudioDocument::shownParams) with the moving
+  // direction at w(t); the project must be open.
   Eigen::Vector3d fittedAt(double tDeg) const;
 
   QSize sizeHint() const override { return {520, 220}; }

@@ -99,7 +99,7 @@ class HemisphereView : public QWidget {
   // The picked texel's data, refreshed when the texel, pair or project change.
   int texel_ = -1;
   std::vector<float> raw_;        // K x 3, the whole ABRDF
-  std::vector<double> params_;    // empty without a project
+  std::vector<double> params_;    // the shown lobes' (shownParams); empty without a project
   std::vector<int> cellOfPixel_;  // Voronoi cells of the disc image (-1 outside)
   QSize cellSize_;
   QImage disc_;  // the content at widget size; null: rebuild

@@ -8,7 +8,8 @@
 //
 // Frames are rendered offscreen in linear radiance, read back and shown
 // through the document's exposure and gamma, so the preview matches the other
-// views' tone curve.
+// views' tone curve. It shows the lobes that the lobe editor's solo and hide
+// leave (StudioDocument::shownParams).
 
 #include <QImage>
 #include <QMetaObject>
@@ -22,6 +23,10 @@
 #include "lobe/gpu/Camera.h"
 
 class QPainter;
+
+namespace lobe {
+struct Project;
+}
 
 namespace lobe::gpu {
 class MaterialRenderer;
@@ -79,6 +84,8 @@ class PreviewView : public QOpenGLWidget {
   QImage rawFrame() const { return rawFrame_; }
   // True while the measured data is being read (off the paint path).
   bool measuredLoading() const { return measuredLoading_; }
+  // Paints that showed the last frame again (nothing shown had changed).
+  int reusedFrames() const { return reusedFrames_; }
 
  signals:
   void statusMessage(const QString& text);
@@ -98,6 +105,11 @@ class PreviewView : public QOpenGLWidget {
   void releaseGl();
   void startMeasuredRead();
   void ensureResources();
+  // The project with the lobes that solo and hide leave out at mu = 0.
+  Project shownProject() const;
+  // Everything a frame depends on: size, camera, lights, mesh, mode, tiling,
+  // tone, and the version of the uploaded parameters and measured data.
+  std::vector<double> frameKey() const;
   QImage renderHalf(bool raw, int width, int height);
   void paintFrame(QPainter& p, bool split, const QString& fittedNote, const QString& rawNote);
   void paintMessage(QPainter& p, const QRect& area, const QString& text) const;
@@ -129,6 +141,9 @@ class PreviewView : public QOpenGLWidget {
   QTimer parameterThrottle_;
   QString problem_, renderer_, rawProblem_;
   QImage fittedFrame_, rawFrame_;
+  QImage composed_;                  // the last frame drawn, for a repaint without changes
+  std::vector<double> composedKey_;  // its frameKey()
+  int resourceVersion_ = 0, reusedFrames_ = 0;
   QMetaObject::Connection contextConnection_;
 
   QPointF lastPx_;
