@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "lobe/ui/MainWindow.h"
@@ -41,7 +42,7 @@ double median(std::vector<double> v) {
 
 void measureSwitches(lobe::ui::MainWindow& window, QElapsedTimer clock, double firstPaintMs,
                      double readyMs) {
-  const Qt::Key keys[] = {Qt::Key_2, Qt::Key_3, Qt::Key_1};
+  const Qt::Key keys[] = {Qt::Key_2, Qt::Key_3, Qt::Key_4, Qt::Key_1};
   std::vector<double> ms;
   auto* watch = new PaintWatch(clock);
   window.btfView()->canvas()->installEventFilter(watch);
@@ -50,9 +51,9 @@ void measureSwitches(lobe::ui::MainWindow& window, QElapsedTimer clock, double f
     for (int k = 0; k < 5; ++k) QCoreApplication::processEvents();
     watch->arm();
     const double t0 = double(clock.nsecsElapsed()) * 1e-6;
-    // The action the key triggers (View > Raw / Fitted / Difference).
+    // The action the key triggers (View > Raw / Fitted / Difference / Error).
     for (QAction* a : window.findChildren<QAction*>())
-      if (a->shortcut() == QKeySequence(keys[i % 3])) {
+      if (a->shortcut() == QKeySequence(keys[i % 4])) {
         a->trigger();
         break;
       }
@@ -63,11 +64,17 @@ void measureSwitches(lobe::ui::MainWindow& window, QElapsedTimer clock, double f
     QCoreApplication::processEvents();
     ms.push_back(double(clock.nsecsElapsed()) * 1e-6 - t0);
   }
+  std::string all;
+  for (double v : ms) {
+    char one[32];
+    std::snprintf(one, sizeof one, "%s%.1f", all.empty() ? "" : ", ", v);
+    all += one;
+  }
   std::printf(
       "{\"first_paint_ms\": %.1f, \"input_ready_ms\": %.1f, \"mode_switch_ms\": {\"median\": "
-      "%.1f, \"max\": %.1f, \"count\": %zu}, \"mode\": %d}\n",
+      "%.1f, \"max\": %.1f, \"count\": %zu, \"each\": [%s]}, \"mode\": %d}\n",
       firstPaintMs, readyMs, median(ms), *std::max_element(ms.begin(), ms.end()), ms.size(),
-      int(window.document()->displayMode()));
+      all.c_str(), int(window.document()->displayMode()));
   std::fflush(stdout);
   window.document()->setModified(false);
   QTimer::singleShot(0, qApp, &QApplication::quit);

@@ -4,9 +4,9 @@
 // JSON object and quits:
 //   first_paint_ms     process start to the main window's first paint
 //   input_ready_ms     process start to PATH opened (input prepared, views built)
-//   mode_switch_ms     the action of key 1/2/3 triggered to the BTF view repainted
-//                      and no event pending, over 12 switches
-//                      (median and max)
+//   mode_switch_ms     the action of key 1/2/3/4 triggered to the BTF view
+//                      repainted and no event pending, over 12 switches
+//                      (2, 3, 4, 1, ...: median, max and each)
 
 #include <QElapsedTimer>
 #include <QString>
