@@ -74,9 +74,10 @@ void ErrorViewTest::falseColourAndMetrics() {
 
   // The colour bar on the canvas: yellow at its top, dark blue at its bottom.
   const QImage canvas = view.canvas()->grab().toImage();
-  const int barX = canvas.width() - 1 - 84 + 7;
-  const QColor high = canvas.pixelColor(barX, 24 + 3);
-  const QColor low = canvas.pixelColor(barX, 24 + std::max(40, canvas.height() - 60) - 3);
+  const QRect bar = view.colourBarRect();
+  QVERIFY(canvas.rect().contains(bar));
+  const QColor high = canvas.pixelColor(bar.center().x(), bar.top() + 3);
+  const QColor low = canvas.pixelColor(bar.center().x(), bar.bottom() - 3);
   QVERIFY2(high.red() > 200 && high.green() > 200 && high.blue() < 100, qPrintable(high.name()));
   QVERIFY2(low.red() < 100 && low.green() < 60 && low.blue() > 60, qPrintable(low.name()));
 

@@ -18,6 +18,7 @@
 #include "lobe/io/Input.h"
 #include "lobe/ui/MainWindow.h"
 #include "lobe/ui/StudioDocument.h"
+#include "lobe/ui/edit/LobeEditor.h"
 #include "lobe/ui/fit/FitController.h"
 #include "lobe/ui/fit/FitPanel.h"
 #include "lobe/ui/views/BtfView.h"
@@ -108,7 +109,8 @@ class ScreenshotGlTest : public QObject {
       const char* file;
     } modes[] = {{DisplayMode::Raw, "btf-raw.png"},
                  {DisplayMode::Fitted, "btf-fitted.png"},
-                 {DisplayMode::Difference, "btf-difference.png"}};
+                 {DisplayMode::Difference, "btf-difference.png"},
+                 {DisplayMode::Error, "btf-error.png"}};
     for (const auto& m : modes) {
       doc->setDisplayMode(m.mode);
       settle();
@@ -127,7 +129,24 @@ class ScreenshotGlTest : public QObject {
     settle();
     save(window.sliceView()->grab().toImage(), "slices-voronoi.png");
     window.sliceView()->setVoronoi(false);
+    // Lobe 1 alone (solo in the lobe editor).
+    doc->setLobeSoloed(0, true);
+    settle();
+    save(window.sliceView()->grab().toImage(), "slices-solo.png");
+    doc->showEveryLobe();
     slices->setFloating(false);
+
+    // The lobe editor on its own: lobe 1 current, its cross-section below the table.
+    QDockWidget* lobes = window.panel("lobes");
+    QVERIFY(lobes);
+    lobes->setFloating(true);
+    lobes->resize(760, 900);
+    auto* editor = qobject_cast<LobeEditor*>(window.panelContent("lobes"));
+    QVERIFY(editor);
+    editor->setCurrentLobe(0);
+    settle();
+    save(window.panelContent("lobes")->grab().toImage(), "lobe-editor.png");
+    lobes->setFloating(false);
 
     QDockWidget* preview = window.panel("preview");
     QVERIFY(preview);

@@ -69,9 +69,15 @@ void LobeCrossSection::paintEvent(QPaintEvent*) {
   // The plot: a disc of radius R (G = 1) about the normal's foot.
   const double legendH = line * 1.2;
   const QRectF area(4, line + 6, width() - 8, height() - line - 10 - legendH);
+  // The outer ring is the largest G drawn: 1 (the centre's value) unless a
+  // negative bandwidth (an unconstrained fit) makes G grow away from the centre.
+  double gMax = 1.0;
+  for (int n = 0; n < L_.Np; ++n)
+    for (int a = -180; a <= 180; ++a) gMax = std::max(gMax, value(n, a));
   const double R = std::max(10.0, std::min(area.width(), area.height()) / 2.0 - 4.0);
   const QPointF o = area.center();
-  const auto at = [&](double aDeg, double r) {
+  const auto at = [&](double aDeg, double g) {
+    const double r = g / gMax;
     return QPointF(o.x() + r * R * std::sin(aDeg * kDeg), o.y() - r * R * std::cos(aDeg * kDeg));
   };
   // Below the horizon in a darker tone; rings at G = 0.5 and 1, the normal and the horizon.
@@ -82,7 +88,8 @@ void LobeCrossSection::paintEvent(QPaintEvent*) {
   p.drawPie(QRectF(o.x() - R, o.y() - R, 2 * R, 2 * R), 180 * 16, 180 * 16);
   p.setBrush(Qt::NoBrush);
   p.setPen(QPen(QColor(255, 255, 255, 60), 1.0, Qt::DotLine));
-  p.drawEllipse(o, R / 2, R / 2);
+  p.drawEllipse(o, R / gMax, R / gMax);  // G = 1
+  p.drawEllipse(o, 0.5 * R / gMax, 0.5 * R / gMax);
   p.setPen(QPen(QColor(200, 200, 200, 140), 1.0));
   p.drawEllipse(o, R, R);
   p.drawLine(at(-90, 1.0), at(90, 1.0));
@@ -93,6 +100,7 @@ void LobeCrossSection::paintEvent(QPaintEvent*) {
   p.setPen(QColor(200, 200, 200, 170));
   p.drawText(at(0, 1.0) + QPointF(3, 10), "n");
   p.drawText(at(3, 0.5) + QPointF(2, 0), "0.5");
+  if (gMax > 1.0) p.drawText(at(3, gMax) + QPointF(2, 10), QString::number(gMax, 'g', 3));
   // One closed curve per variate, 1 degree apart, and its key under the plot.
   QStringList keys;
   for (int n = 0; n < L_.Np; ++n) {

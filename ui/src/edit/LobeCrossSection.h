@@ -4,8 +4,10 @@
 // great circle through the centre xi_jn and the normal. The normal points up,
 // the horizon is the horizontal line, and each variate is drawn in the plane of
 // its own centre's azimuth (the right half towards it), so a curve peaks (at
-// radius 1) at its centre's polar angle. G is rotationally symmetric about its
-// centre: every great circle through it gives the same curve.
+// G = 1) at its centre's polar angle. The outer ring is the largest G drawn: 1,
+// or more where a negative bandwidth (an unconstrained fit) makes G grow away
+// from the centre. G is rotationally symmetric about its centre: every great
+// circle through it gives the same curve.
 
 #include <Eigen/Core>
 #include <QWidget>

@@ -53,6 +53,9 @@ class BtfCanvas : public QWidget {
 
 namespace {
 
+// Canvas pixels at the right kept for the Error mode's colour bar and labels.
+constexpr int kColourBarRoom = 100;
+
 QToolButton* modeButton(const QString& text, const QString& tip, QWidget* parent) {
   auto* b = new QToolButton(parent);
   b->setText(text);
@@ -92,7 +95,7 @@ BtfView::BtfView(StudioDocument* document, QWidget* parent) : QWidget(parent), d
   modes_->addButton(error, int(DisplayMode::Error));
   measure_ = new QComboBox(this);
   measure_->setObjectName("errorMeasure");
-  measure_->addItem(tr("|\u03c1 \u2212 \u03c1\u0302|"));
+  measure_->addItem(tr("|raw \u2212 fit|"));
   measure_->addItem(tr("relative %"));
   measure_->setToolTip(
       tr("Error mode: the RMS over R, G, B of \u03c1 \u2212 \u03c1\u0302 in the input's units, "
@@ -299,9 +302,17 @@ void BtfView::setErrorMeasure(ErrorMeasure measure) {
   rebuildImage();
 }
 
+QRect BtfView::colourBarRect() const {
+  const QRect r = canvas_->rect();
+  // Beside the image where there is room, else over its right edge.
+  const int besideImage = int(std::ceil(origin_.x() + document_->width() * zoom_)) + 16;
+  const int x = std::min(r.right() - 84, besideImage);
+  return QRect(x, 24, 14, std::max(40, r.height() - 60));
+}
+
 QString BtfView::errorUnit() const {
   return errorMeasure_ == ErrorMeasure::Relative ? tr("% of |\u03c1|")
-                                                 : tr("|\u03c1 \u2212 \u03c1\u0302| (input units)");
+                                                 : tr("|raw \u2212 fit| (input units)");
 }
 
 double BtfView::errorAt(int x, int y) const {
@@ -344,11 +355,10 @@ void BtfView::updateMetrics() {
   metrics_.relativeSePercent = r2 > 0 ? 100.0 * d2 / r2 : 0.0;
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) errorScale_ = std::max(errorScale_, errorAt(x, y));
-  metricsLabel_->setText(
-      tr("This pair:\nRMSE %1\nrel. SE %2 %\nmax |\u03c1 \u2212 \u03c1\u0302| %3")
-          .arg(metrics_.rmse, 0, 'g', 4)
-          .arg(metrics_.relativeSePercent, 0, 'f', 3)
-          .arg(metrics_.maxAbs, 0, 'g', 4));
+  metricsLabel_->setText(tr("This pair:\nRMSE %1\nrel. SE %2 %\nmax |raw \u2212 fit| %3")
+                             .arg(metrics_.rmse, 0, 'g', 4)
+                             .arg(metrics_.relativeSePercent, 0, 'f', 3)
+                             .arg(metrics_.maxAbs, 0, 'g', 4));
 }
 
 bool BtfView::showsImage() const {
@@ -415,11 +425,14 @@ void BtfView::setZoom(double zoom, const QPointF& anchorPx) {
 void BtfView::fitToWindow() {
   if (!document_->hasInput()) return;
   const double w = document_->width(), h = document_->height();
-  const double z =
-      std::max(0.05, std::min((canvas_->width() - 16) / w, (canvas_->height() - 16) / h));
+  // The right 100 px stay free for the Error mode's colour bar, in every mode
+  // so that a mode switch keeps the zoom.
+  const double z = std::max(
+      0.05, std::min((canvas_->width() - 16 - kColourBarRoom) / w, (canvas_->height() - 16) / h));
   // Whole screen pixels per texel once magnified, so texels stay square.
   zoom_ = z >= 1.0 ? std::floor(z) : z;
-  origin_ = QPointF((canvas_->width() - w * zoom_) / 2.0, (canvas_->height() - h * zoom_) / 2.0);
+  origin_ = QPointF((canvas_->width() - kColourBarRoom - w * zoom_) / 2.0,
+                    (canvas_->height() - h * zoom_) / 2.0);
   zoomLabel_->setText(QString("%1 %").arg(zoom_ * 100.0, 0, 'f', zoom_ < 1 ? 1 : 0));
   fitPending_ = true;
   canvas_->update();
@@ -448,7 +461,7 @@ void BtfView::paintCanvas(QPainter& p) {
   }
   if (showsImage() && document_->displayMode() == DisplayMode::Error) {
     // The scale: 0 at the bottom, the pair's largest error at the top, and the unit.
-    const QRect bar(r.right() - 84, 24, 14, std::max(40, r.height() - 60));
+    const QRect bar = colourBarRect();
     p.fillRect(QRect(bar.left() - 8, bar.top() - 8, 92, bar.height() + 36),
                QColor(38, 38, 42, 220));
     p.setPen(QColor(220, 220, 220));

@@ -51,6 +51,8 @@ class BtfView : public QWidget {
   // and its unit.
   double errorScale() const { return errorScale_; }
   QString errorUnit() const;
+  // Where the Error mode's colour bar is drawn on the canvas.
+  QRect colourBarRect() const;
   // Over every texel and channel of the chosen pair: sqrt(mean (rho - rho^)^2),
   // 100 sum (rho - rho^)^2 / sum rho^2 (Eq. (21) at this pair alone, its
   // weight cancels) and max |rho - rho^|. Zero without a project.
