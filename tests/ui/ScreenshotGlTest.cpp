@@ -123,7 +123,7 @@ class ScreenshotGlTest : public QObject {
     window.sliceView()->setVoronoi(false);
     // Lobe 1 alone (solo in the lobe editor).
     doc->setLobeSoloed(0, true);
-    settle();
+    test::settle();
     save(window.sliceView()->grab().toImage(), "slices-solo.png");
     doc->showEveryLobe();
     slices->setFloating(false);
@@ -136,7 +136,7 @@ class ScreenshotGlTest : public QObject {
     auto* editor = qobject_cast<LobeEditor*>(window.panelContent("lobes"));
     QVERIFY(editor);
     editor->setCurrentLobe(0);
-    settle();
+    test::settle();
     save(window.panelContent("lobes")->grab().toImage(), "lobe-editor.png");
     lobes->setFloating(false);
 

@@ -113,6 +113,12 @@ class TexelFitter::Run {
       std::unique_ptr<Lbfgsb> opt;
       std::vector<double> x, g;
       double f = 0.0;
+      // With a prior, f is E_err + E_addl. The E_err of the solver's best point
+      // (the lowest f it was given, as Lbfgsb::bestF) is what progress reports:
+      // the SE ratio is of E_err alone, and reporting E_err + E_addl made the
+      // trace rise at the start of every solve, by the prior's share.
+      double addl = 0.0, bestTotal = std::numeric_limits<double>::infinity(),
+             bestErr = std::numeric_limits<double>::infinity();
     };
     std::vector<Solver> solvers(texels.size());
     LbfgsbOptions options;
@@ -154,12 +160,17 @@ class TexelFitter::Run {
       if (f_.prior_)
         tbb::parallel_for(std::size_t(0), items.size(), [&](std::size_t p) {
           const EvalItem& it = items[p];
-          *it.f += f_.prior_->evaluate(L_, it.texel, it.x, it.g, range.mask);
+          solvers[pending[p]].addl = f_.prior_->evaluate(L_, it.texel, it.x, it.g, range.mask);
+          *it.f += solvers[pending[p]].addl;
         });
       std::vector<char> finished(pending.size(), 0);
       tbb::parallel_for(std::size_t(0), pending.size(), [&](std::size_t p) {
         Solver& s = solvers[pending[p]];
         const double sc = scale(texels[pending[p]]);
+        if (s.f < s.bestTotal) {
+          s.bestTotal = s.f;
+          s.bestErr = s.f - s.addl;
+        }
         for (int i = 0; i < range.size; ++i) s.g[range.offset + i] *= sc;
         const LbfgsbState state = s.opt->answer(s.f * sc, s.g.data() + range.offset);
         finished[p] = state != LbfgsbState::Evaluate;
@@ -170,14 +181,14 @@ class TexelFitter::Run {
           next.push_back(pending[p]);
           continue;
         }
-        commit(texels[pending[p]], solvers[pending[p]].opt.get(), range);
+        commit(texels[pending[p]], solvers[pending[p]], range);
       }
       pending.swap(next);
       // Live error: texels still running count at their best point so far.
-      for (std::size_t i : pending) setError(texels[i], solvers[i].opt->bestF() / scale(texels[i]));
+      for (std::size_t i : pending) setError(texels[i], liveError(texels[i], solvers[i]));
       report(stage, int(texels.size() - pending.size()), int(texels.size()), false);
     }
-    for (std::size_t i : pending) commit(texels[i], solvers[i].opt.get(), range);  // cancelled
+    for (std::size_t i : pending) commit(texels[i], solvers[i], range);  // cancelled
     if (range.projectMu) solveMuExactly(texels);  // mu for the committed point
   }
 
@@ -210,9 +221,18 @@ class TexelFitter::Run {
         p, rows, cols);
   }
 
+  // A solver's best point's E_err (E alone without a prior).
+  template <class Solver>
+  double liveError(int t, const Solver& s) const {
+    return f_.prior_ ? s.bestErr : s.opt->bestF() / scale(t);
+  }
+
   // The solver's best point replaces the block if it is no worse than the start
-  // (L-BFGS-B evaluates the start first, so bestF never exceeds it).
-  void commit(int t, const Lbfgsb* opt, Range range) {
+  // (L-BFGS-B evaluates the start first, so bestF never exceeds it); its error
+  // is E_err (liveError).
+  template <class Solver>
+  void commit(int t, const Solver& s, Range range) {
+    const Lbfgsb* opt = s.opt.get();
     if (opt->state() == LbfgsbState::Abnormal || opt->state() == LbfgsbState::Failed) {
       ++outcome_.abnormal;
       log::debug("texel " + std::to_string(t) + ": L-BFGS-B stopped with '" + opt->message() +
@@ -220,7 +240,7 @@ class TexelFitter::Run {
     }
     if (!std::isfinite(opt->bestF())) return;
     std::copy(opt->bestX(), opt->bestX() + range.size, x(t) + range.offset);
-    setError(t, opt->bestF() / scale(t));
+    setError(t, liveError(t, s));
   }
 
   // mu given the other blocks: bounded linear least squares (section 6.2).
