@@ -66,6 +66,7 @@ class LobeEditorToolsTest : public QObject {
   void crossSectionIsTheVariateFactor();
   void seRatioFollowsASliderDrag();
   void handleLabelsDoNotPileUp();
+  void crowdedLabelsAreLeftOutNotPiled();
 };
 
 void LobeEditorToolsTest::colourPickerKeepsTheIntensity() {
@@ -234,6 +235,42 @@ void LobeEditorToolsTest::handleLabelsDoNotPileUp() {
     detached += labels[a].detached;
   }
   QVERIFY(detached > 0);  // the pile needs leader lines
+}
+
+// The slice view's small discs: J = 8, Np = 3 (24 handles) in a band of the
+// upper hemisphere on a 135 px disc, too many for every label. The labels
+// shown still never overlap each other or a shown label's handle, and the
+// current lobe keeps all of its labels.
+void LobeEditorToolsTest::crowdedLabelsAreLeftOutNotPiled() {
+  StudioDocument doc;
+  openProject(doc, 8, 3, [](const ParameterLayout& L, double* x) {
+    for (int j = 0; j < 8; ++j)
+      for (int n = 0; n < 3; ++n) {
+        const double theta = (20.0 + 6.0 * n + 1.5 * j) * M_PI / 180.0;
+        const double phi = (30.0 * j + 9.0 * n) * M_PI / 180.0;
+        x[L.xi(j, n)] = std::sin(theta) * std::cos(phi);
+        x[L.xi(j, n) + 1] = std::sin(theta) * std::sin(phi);
+        x[L.xi(j, n) + 2] = std::cos(theta);
+      }
+  });
+  LobeEditor editor(&doc);
+  editor.setCurrentLobe(5);
+  const HemisphereMapping m(QRectF(0, 0, 135, 135), HemisphereRole::Light);
+  const QVector<LobeEditor::HandleLabel> labels = editor.handleLabels(m);
+  QVERIFY2(labels.size() < 24, "all 24 labels fit: the case is not crowded");
+  int current = 0;
+  for (const auto& l : labels) current += l.j == 5;
+  QCOMPARE(current, 3);
+  for (qsizetype a = 0; a < labels.size(); ++a) {
+    for (qsizetype b = 0; b < labels.size(); ++b) {
+      if (b != a)
+        QVERIFY2(labels[a].box.intersected(labels[b].box).isEmpty(),
+                 qPrintable(labels[a].text + " over " + labels[b].text));
+      const QPointF h = labels[b].anchor;
+      QVERIFY2(!labels[a].box.intersects(QRectF(h.x() - 6, h.y() - 6, 12, 12)),
+               qPrintable(labels[a].text + " over handle " + labels[b].text));
+    }
+  }
 }
 
 QTEST_MAIN(LobeEditorToolsTest)

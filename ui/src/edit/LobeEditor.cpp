@@ -409,11 +409,17 @@ QVector<LobeEditor::HandleLabel> LobeEditor::handleLabels(const HemisphereMappin
   // Inside the overlay's clip (the disc and 8 px), clear of the 6 px handles.
   const std::vector<LabelPlacement> placed =
       layoutLabels(anchors, sizes, m.centre(), m.radiusPx() + 8.0, 6.0);
+  // A label with no free place is left out rather than drawn over others (on
+  // the slice view's small discs 24 handles do not all fit); the current
+  // lobe's come first and keep theirs.
+  QVector<HandleLabel> shown;
   for (qsizetype i = 0; i < labels.size(); ++i) {
+    if (placed[std::size_t(i)].crowded) continue;
     labels[i].box = placed[std::size_t(i)].box;
     labels[i].detached = placed[std::size_t(i)].detached;
+    shown.push_back(labels[i]);
   }
-  return labels;
+  return shown;
 }
 
 HemisphereOverlay* LobeEditor::overlay() const {

@@ -92,7 +92,8 @@ class LobeEditor : public QWidget {
   static std::array<double, 3> muOfChroma(const QColor& c, double intensity);
   // Where the overlay draws the handles' labels "j.n" on a disc of mapping m:
   // laid out (LabelLayout.h) so that no two overlap and none covers a handle,
-  // the current lobe's first; detached ones get a leader line.
+  // the current lobe's first; detached ones get a leader line, and a label
+  // with no free place is left out (only the labels shown are returned).
   struct HandleLabel {
     int j = 0, n = 0;
     QPointF anchor;  // the handle

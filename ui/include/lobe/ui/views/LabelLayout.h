@@ -18,6 +18,7 @@ namespace lobe::ui {
 struct LabelPlacement {
   QRectF box;
   bool detached = false;  // not beside its marker: draw a leader line
+  bool crowded = false;   // no free place: box is the least overlapping one
 };
 
 // anchors[i]: marker i's centre, sizes[i]: its label's size. The boxes stay
@@ -25,7 +26,8 @@ struct LabelPlacement {
 // `markerRadius` + gap from every marker. Labels are placed in order (the
 // first get the nearest places); candidates are tried nearest first, and at
 // one distance those facing the disc's centre first. A label with no free
-// place takes the candidate that overlaps least.
+// place takes the candidate that overlaps least and is marked crowded (the
+// caller may leave it out).
 inline std::vector<LabelPlacement> layoutLabels(const std::vector<QPointF>& anchors,
                                                 const std::vector<QSizeF>& sizes,
                                                 const QPointF& centre, double radius,
@@ -92,8 +94,9 @@ inline std::vector<LabelPlacement> layoutLabels(const std::vector<QPointF>& anch
       best = QRectF(a + QPointF(std::cos(inward), std::sin(inward)) * (markerRadius + gap), s);
       detached = false;
     }
-    placed.push_back(best);
-    out.push_back({best, detached});
+    // A crowded label keeps no place: the labels after it may use the space.
+    if (found) placed.push_back(best);
+    out.push_back({best, detached, !found});
   }
   return out;
 }
