@@ -44,6 +44,19 @@ void answerColourDialog(QObject* owner, std::function<void(QColorDialog*)> answe
   poll->start();
 }
 
+// Every centre xi(j, n) at the (theta, phi) in degrees that `at(j, n)` gives.
+template <class At>
+void setCentres(const ParameterLayout& L, double* x, At at) {
+  for (int j = 0; j < L.J; ++j)
+    for (int n = 0; n < L.Np; ++n) {
+      const auto [thetaDeg, phiDeg] = at(j, n);
+      const double theta = thetaDeg * M_PI / 180.0, phi = phiDeg * M_PI / 180.0;
+      x[L.xi(j, n)] = std::sin(theta) * std::cos(phi);
+      x[L.xi(j, n) + 1] = std::sin(theta) * std::sin(phi);
+      x[L.xi(j, n) + 2] = std::cos(theta);
+    }
+}
+
 // @default:4 with a hand-made project of J lobes and Np variates, `change`
 // applied to texel kTexel's parameters, and that texel picked.
 void openProject(StudioDocument& doc, int J, int Np,
@@ -197,14 +210,9 @@ void LobeEditorToolsTest::handleLabelsDoNotPileUp() {
   // All but one of the twelve centres within 3 degrees of (theta 35, phi 40),
   // the last near the rim (theta 85).
   openProject(doc, 4, 3, [](const ParameterLayout& L, double* x) {
-    for (int j = 0; j < 4; ++j)
-      for (int n = 0; n < 3; ++n) {
-        const double theta = ((j == 3 && n == 2) ? 85.0 : 35.0 + 0.5 * j) * M_PI / 180.0;
-        const double phi = (40.0 + 0.7 * n) * M_PI / 180.0;
-        x[L.xi(j, n)] = std::sin(theta) * std::cos(phi);
-        x[L.xi(j, n) + 1] = std::sin(theta) * std::sin(phi);
-        x[L.xi(j, n) + 2] = std::cos(theta);
-      }
+    setCentres(L, x, [](int j, int n) {
+      return std::pair{(j == 3 && n == 2) ? 85.0 : 35.0 + 0.5 * j, 40.0 + 0.7 * n};
+    });
   });
   LobeEditor editor(&doc);
   editor.setCurrentLobe(2);
@@ -244,14 +252,9 @@ void LobeEditorToolsTest::handleLabelsDoNotPileUp() {
 void LobeEditorToolsTest::crowdedLabelsAreLeftOutNotPiled() {
   StudioDocument doc;
   openProject(doc, 8, 3, [](const ParameterLayout& L, double* x) {
-    for (int j = 0; j < 8; ++j)
-      for (int n = 0; n < 3; ++n) {
-        const double theta = (20.0 + 6.0 * n + 1.5 * j) * M_PI / 180.0;
-        const double phi = (30.0 * j + 9.0 * n) * M_PI / 180.0;
-        x[L.xi(j, n)] = std::sin(theta) * std::cos(phi);
-        x[L.xi(j, n) + 1] = std::sin(theta) * std::sin(phi);
-        x[L.xi(j, n) + 2] = std::cos(theta);
-      }
+    setCentres(L, x, [](int j, int n) {
+      return std::pair{20.0 + 6.0 * n + 1.5 * j, 30.0 * j + 9.0 * n};
+    });
   });
   LobeEditor editor(&doc);
   editor.setCurrentLobe(5);
