@@ -411,10 +411,10 @@ QVector<LobeEditor::HandleLabel> LobeEditor::handleLabels(const HemisphereMappin
       layoutLabels(anchors, sizes, m.centre(), m.radiusPx() + 8.0, 6.0);
   // A label with no free place is left out rather than drawn over others (on
   // the slice view's small discs 24 handles do not all fit); the current
-  // lobe's come first and keep theirs.
+  // lobe's come first and are always kept.
   QVector<HandleLabel> shown;
   for (qsizetype i = 0; i < labels.size(); ++i) {
-    if (placed[std::size_t(i)].crowded) continue;
+    if (placed[std::size_t(i)].crowded && labels[i].j != currentLobe()) continue;
     labels[i].box = placed[std::size_t(i)].box;
     labels[i].detached = placed[std::size_t(i)].detached;
     shown.push_back(labels[i]);
