@@ -299,8 +299,8 @@ Project PreviewView::shownProject() const {
 
 void PreviewView::ensureResources() {
   // Anything uploaded here changes what the next frame shows.
-  if (parametersDirty_ || (rawDirty_ && sideBySide_) || measured_ || !meshUploaded_ ||
-      glMeshKind_ != mesh_)
+  if (parametersDirty_ || synthesisDirty_ || (rawDirty_ && sideBySide_) || measured_ ||
+      !meshUploaded_ || glMeshKind_ != mesh_)
     ++resourceVersion_;
   if (parametersDirty_) {
     if (document_->hasProject()) {
@@ -391,7 +391,8 @@ std::vector<double> PreviewView::frameKey() const {
                            double(int(mode_)),       double(sideBySide_),
                            double(lightCount_),      tiling_,
                            document_->exposure(),    document_->gamma(),
-                           double(measuredLoading_), double(resourceVersion_)};
+                           double(measuredLoading_), double(resourceVersion_),
+                           double(synthesis_),       double(surfaceSamples_)};
   for (const Light& l : lights_) k.insert(k.end(), {l.elevationDeg, l.azimuthDeg, l.irradiance});
   for (const Eigen::Vector3f& v : {camera_.eye, camera_.target, camera_.up})
     k.insert(k.end(), {double(v.x()), double(v.y()), double(v.z())});
@@ -402,8 +403,8 @@ std::vector<double> PreviewView::frameKey() const {
 void PreviewView::paintGL() {
   // A paint that nothing shown has changed for (a repaint the window asked
   // for) shows the last frame again: on a software GL a render takes a second.
-  const bool resourcesPending = parametersDirty_ || (rawDirty_ && sideBySide_) || measured_ ||
-                                !meshUploaded_ || glMeshKind_ != mesh_;
+  const bool resourcesPending = parametersDirty_ || synthesisDirty_ || (rawDirty_ && sideBySide_) ||
+                                measured_ || !meshUploaded_ || glMeshKind_ != mesh_;
   if (!composed_.isNull() && !resourcesPending && composedKey_ == frameKey()) {
     ++reusedFrames_;
     QPainter gl(this);
