@@ -254,9 +254,9 @@ bool HierarchicalFitter::pass(HierarchyState& s, const Control& c) {
           restoreBand();
           return false;
         }
-        for (int t : chosen)
-          classErrors[std::size_t(t)] =
-              std::min(classErrors[std::size_t(t)], fitter.lastErrors()[std::size_t(t)]);
+        // E_err where the polish left each texel: it lowers E_err + E_addl, and
+        // E_err alone may rise (the texel's parameters are the polished ones).
+        for (int t : chosen) classErrors[std::size_t(t)] = fitter.lastErrors()[std::size_t(t)];
       }
       for (int t : texels) {
         const std::size_t g = first + std::size_t(t);

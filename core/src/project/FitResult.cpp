@@ -1,6 +1,7 @@
 #include "lobe/project/FitResult.h"
 
 #include "lobe/metrics/Metrics.h"
+#include "lobe/project/StoredParameters.h"
 #include "lobe/util/Error.h"
 
 namespace lobe {
@@ -34,19 +35,22 @@ Project assembleProject(const HierarchicalFitter& fitter, const HierarchyState& 
   project.hierarchy = h.toJson();
   project.width = top.width();
   project.height = top.height();
-  project.params = state.params.back();
-  // E_err per finest texel as the fit left it (Eq. 10): lobe-studio's error map.
-  if (state.errors.size() == state.params.size() &&
-      state.errors.back().size() == std::size_t(top.texelCount()))
-    project.errorMap = state.errors.back();
-  for (std::size_t i = 0; i + 1 < state.params.size(); ++i)
+  // Every level as kept: half floats, mu solved again for the rounded lobes
+  // (project/StoredParameters.h).
+  for (std::size_t i = 0; i + 1 < state.params.size(); ++i) {
+    const TexelStore& st = fitter.store(int(i));
     project.levels.push_back(
-        {fitter.store(int(i)).width(), fitter.store(int(i)).height(), state.params[i]});
+        {st.width(), st.height(),
+         storeAsHalf(st, s, state.params[i], backend, inputMax, h.bandTexels).params});
+  }
+  StoredParameters finest =
+      storeAsHalf(top, s, state.params.back(), backend, inputMax, h.bandTexels);
+  project.params = std::move(finest.params);
+  // E_err per finest texel (Eq. 10) of what is kept: lobe-studio's error map.
+  project.errorMap = std::move(finest.errors);
   const ParameterLayout L = s.layout();
-  // The SE ratio (docs/MODEL.md, Metrics) of what is kept: centres normalised,
-  // numbers rounded to half.
-  const metrics::ErrorSums sums =
-      levelErrorSums(top, s, quantiseToHalf(L, project.params), backend, inputMax, h.bandTexels);
+  // The SE ratio (docs/MODEL.md, Metrics) of what is kept.
+  const metrics::ErrorSums& sums = finest.sums;
   const std::size_t bytesParams = metrics::parameterBytes(top.texelCount(), L.J, L.Np);
   const std::size_t bytesRaw = top.dataBytes();
   json report;

@@ -136,19 +136,37 @@ Project loadProject(const std::string& path) {
   return p;
 }
 
+namespace {
+
+double toHalf(double v) {
+  return double(float(Imath::half(float(v))));
+}
+
+}  // namespace
+
 std::vector<double> quantiseToHalf(const ParameterLayout& L, const std::vector<double>& params) {
   std::vector<double> q = params;
   const std::size_t texels = params.size() / L.size();
   for (std::size_t t = 0; t < texels; ++t) {
     double* x = q.data() + t * L.size();
+    // A centre is normalised and rounded until that leaves it as it is, so that
+    // rounding what was stored keeps it (the export and `lobe eval` round again).
     for (int j = 0; j < L.J; ++j)
       for (int n = 0; n < L.Np; ++n) {
         double* xi = x + L.xi(j, n);
-        const double norm = std::sqrt(xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2]);
-        if (norm > 0)
-          for (int a = 0; a < 3; ++a) xi[a] /= norm;
+        for (int round = 0; round < 4; ++round) {
+          const double norm = std::sqrt(xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2]);
+          if (!(norm > 0)) break;
+          bool same = true;
+          for (int a = 0; a < 3; ++a) {
+            const double r = toHalf(xi[a] / norm);
+            same = same && r == xi[a];
+            xi[a] = r;
+          }
+          if (same) break;
+        }
       }
-    for (int i = 0; i < L.size(); ++i) x[i] = double(float(Imath::half(float(x[i]))));
+    for (int i = 0; i < L.size(); ++i) x[i] = toHalf(x[i]);
   }
   return q;
 }

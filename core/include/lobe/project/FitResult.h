@@ -30,7 +30,7 @@ nlohmann::json levelsReport(const HierarchyState& state);
 
 // The project of a fit that reached the finest level (state.params has one
 // vector per level of `fitter`), with its report: the errors are measured on
-// the parameters as stored (quantiseToHalf) through `backend`. The report has
+// the parameters as stored (storeAsHalf) through `backend`. The report has
 // every key of docs/CLI.md that the fit itself knows; callers add theirs
 // ("stopped", "target_met", "model_selection").
 Project assembleProject(const HierarchicalFitter& fitter, const HierarchyState& state,

@@ -34,7 +34,8 @@ struct Project {
   // lobe-studio's results and view (docs/FORMATS.md, "studio"): the fit chart's
   // trace and the view state. Empty in what `lobe fit` and older versions write.
   nlohmann::json studio = nlohmann::json::object();
-  // E_err (Eq. 10) per finest-level texel as the last fit left it; empty: none.
+  // E_err (Eq. 10) per finest-level texel of the parameters as the last fit kept
+  // them (project/StoredParameters.h); empty: none.
   std::vector<double> errorMap;
 };
 
