@@ -2,7 +2,10 @@
 // rounded lobes gives back (project/StoredParameters.h; docs/BENCHMARKS.md,
 // "Half-float storage"):
 //
-//   stored_precision PROJECT.lobe [INPUT]      (INPUT: the project's own by default)
+//   stored_precision PROJECT.lobe [INPUT] [--errors FILE]
+//
+// (INPUT: the project's own by default; FILE: one line "E_err norm2" per finest
+// texel of the parameters as given, row-major, for comparing fits texel by texel.)
 //
 // Prints the finest level's SE ratio of the parameters as given (a project
 // written before storeAsHalf holds them unrounded), rounded to half as they are
@@ -14,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "lobe/btf/TexelStore.h"
 #include "lobe/fit/CpuGradientBackend.h"
@@ -28,8 +32,16 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: stored_precision PROJECT.lobe [INPUT]\n");
     return 2;
   }
+  std::string input, errorsPath;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--errors" && i + 1 < argc)
+      errorsPath = argv[++i];
+    else
+      input = a;
+  }
   const Project project = loadProject(argv[1]);
-  const auto source = io::openInput(argc > 2 ? argv[2] : project.input);
+  const auto source = io::openInput(input.empty() ? project.input : input);
   const TexelStore store = io::inputStore(*source);
   const auto [lo, hi] = store.valueRange();
   const double inputMax = std::max(std::abs(double(lo)), std::abs(double(hi)));
@@ -38,7 +50,25 @@ int main(int argc, char** argv) {
   const auto se = [&](const std::vector<double>& p) {
     return metrics::seRatioPercent(levelErrorSums(store, project.settings, p, backend, inputMax));
   };
-  const double given = se(project.params);
+  std::vector<double> perTexel;
+  const double given = metrics::seRatioPercent(
+      levelErrorSums(store, project.settings, project.params, backend, inputMax, 8192, &perTexel));
+  if (!errorsPath.empty()) {
+    std::FILE* f = std::fopen(errorsPath.c_str(), "w");
+    if (!f) {
+      std::fprintf(stderr, "%s: cannot write\n", errorsPath.c_str());
+      return 1;
+    }
+    const Btf all = store.load();
+    const Sampling& S = store.sampling();
+    for (int t = 0; t < store.texelCount(); ++t) {
+      double n2 = 0.0;
+      for (int k = 0; k < S.pairCount(); ++k)
+        for (int c = 0; c < 3; ++c) n2 += S.weight(k) * double(all.at(t, k, c)) * all.at(t, k, c);
+      std::fprintf(f, "%.9g %.9g\n", perTexel[std::size_t(t)], n2);
+    }
+    std::fclose(f);
+  }
   const double plain = se(quantiseToHalf(L, project.params));
   const auto t0 = std::chrono::steady_clock::now();
   const StoredParameters stored =
