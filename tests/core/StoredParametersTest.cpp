@@ -79,6 +79,18 @@ TEST(StoredParameters, SequentialRoundingKeepsTheBounds) {
   EXPECT_LE(mu.maxCoeff(), 2.0);
 }
 
+TEST(StoredParameters, RoundingSaturatesAtHalfsLargestFiniteValue) {
+  EXPECT_EQ(roundToHalf(1e6), 65504.0);
+  EXPECT_EQ(roundToHalf(-1e6), -65504.0);
+  EXPECT_EQ(roundToHalf(0.1), toHalf(0.1));
+  FitSettings settings;
+  settings.lobes = 1;
+  const ParameterLayout L = settings.layout();
+  std::vector<double> x = lobe::testing::randomParameters(L, 3);
+  x[std::size_t(L.mu(0, 0))] = 3e5;  // an HDR coefficient beyond half's range
+  for (double v : quantiseToHalf(L, x)) EXPECT_TRUE(std::isfinite(v));
+}
+
 class StoredParametersStore : public lobe::testing::TempDirTest<> {};
 
 TEST_F(StoredParametersStore, HalfExactNeverWorseAndFarBetterWhereCoefficientsCancel) {

@@ -3,6 +3,7 @@
 #include <Imath/half.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -12,6 +13,7 @@
 #include "lobe/btf/Btf.h"
 #include "lobe/model/SrbfReference.h"
 #include "lobe/project/Container.h"
+#include "lobe/project/StoredParameters.h"
 #include "lobe/util/Error.h"
 
 namespace lobe {
@@ -136,13 +138,11 @@ Project loadProject(const std::string& path) {
   return p;
 }
 
-namespace {
-
-double toHalf(double v) {
+double roundToHalf(double v) {
+  constexpr double kHalfMax = 65504.0;  // the largest finite half
+  if (std::isfinite(v)) v = std::clamp(v, -kHalfMax, kHalfMax);
   return double(float(Imath::half(float(v))));
 }
-
-}  // namespace
 
 std::vector<double> quantiseToHalf(const ParameterLayout& L, const std::vector<double>& params) {
   std::vector<double> q = params;
@@ -159,14 +159,14 @@ std::vector<double> quantiseToHalf(const ParameterLayout& L, const std::vector<d
           if (!(norm > 0)) break;
           bool same = true;
           for (int a = 0; a < 3; ++a) {
-            const double r = toHalf(xi[a] / norm);
+            const double r = roundToHalf(xi[a] / norm);
             same = same && r == xi[a];
             xi[a] = r;
           }
           if (same) break;
         }
       }
-    for (int i = 0; i < L.size(); ++i) x[i] = toHalf(x[i]);
+    for (int i = 0; i < L.size(); ++i) x[i] = roundToHalf(x[i]);
   }
   return q;
 }

@@ -18,10 +18,6 @@ using Eigen::MatrixXd;
 
 namespace {
 
-double toHalf(double v) {
-  return double(float(Imath::half(float(v))));
-}
-
 // The neighbouring half value of the half-exact v, towards +infinity (direction 1)
 // or -infinity (-1); v itself at the end of the finite range.
 double halfStep(double v, int direction) {
@@ -59,7 +55,7 @@ MatrixXd sequentialHalfCoefficients(const MatrixXd& A, const MatrixXd& B, double
                    [&](int a, int b) { return weight[std::size_t(a)] > weight[std::size_t(b)]; });
   for (int step = 0; step < J; ++step) {
     const int j = order[std::size_t(step)];
-    for (int c = 0; c < mu.cols(); ++c) mu(j, c) = toHalf(mu(j, c));
+    for (int c = 0; c < mu.cols(); ++c) mu(j, c) = roundToHalf(mu(j, c));
     const std::vector<int> fixed(order.begin(), order.begin() + step + 1);
     const std::vector<int> rest(order.begin() + step + 1, order.end());
     if (rest.empty()) break;
@@ -101,7 +97,9 @@ StoredParameters storeAsHalf(const TexelStore& store, const FitSettings& setting
   const int W = store.width(), H = store.height();
   const int rows = int(std::clamp<std::size_t>(bandTexels / std::size_t(W), 1, std::size_t(H)));
   const double bMax = settings.muBoundScale * inputMax;
-  const double lower = settings.muLower(bMax), upper = bMax;
+  // Within half's finite range: an HDR input's bound can pass it.
+  const double upper = std::min(bMax, 65504.0);
+  const double lower = std::max(settings.muLower(bMax), -65504.0);
 
   StoredParameters out;
   out.params = quantiseToHalf(L, params);
@@ -155,7 +153,8 @@ StoredParameters storeAsHalf(const TexelStore& store, const FitSettings& setting
     const std::vector<double> ePlain = fitter.errors(texels, plain);
     const std::vector<double> eResolved = fitter.errors(texels, resolved);
     for (int t = 0; t < T; ++t) {
-      const bool better = eResolved[std::size_t(t)] < ePlain[std::size_t(t)];
+      const bool better = eResolved[std::size_t(t)] < ePlain[std::size_t(t)] ||
+                          !std::isfinite(ePlain[std::size_t(t)]);
       const std::vector<double>& from = better ? resolved : plain;
       std::copy(from.begin() + std::ptrdiff_t(std::size_t(t) * n),
                 from.begin() + std::ptrdiff_t(std::size_t(t + 1) * n),

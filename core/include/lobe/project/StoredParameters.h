@@ -19,6 +19,10 @@ namespace lobe {
 
 class TexelStore;
 
+// The nearest half-float value; finite numbers beyond half's range take its
+// largest finite value (+-65504) instead of infinity (quantiseToHalf rounds so).
+double roundToHalf(double v);
+
 struct StoredParameters {
   std::vector<double> params;  // half-exact: quantiseToHalf(layout, params) == params
   std::vector<double> errors;  // E_err per texel of `params`, through the backend
