@@ -1,9 +1,10 @@
 // HLSL header of a generated export shader (core/export/ShaderGenerator): maps the
 // small GLSL vocabulary of shaders/common/srbf.glsl to HLSL, declares the texture
 // arrays of section 6.3 and the fetch the generated code uses. The Unity and Unreal
-// products define LOBE_NO_TEXTURE_DECLARATIONS and their own LOBE_FETCH before this
-// text (shaders/export/unity_fetch.hlsl, unreal_fetch.hlsl): their textures are
-// function parameters, not globals (README.md of the export).
+// products define LOBE_NO_TEXTURE_DECLARATIONS and their own LOBE_FETCH (Unity also
+// LOBE_FETCH_AT and LOBE_SYNTHESIS_AT) before this text
+// (shaders/export/unity_fetch.hlsl, unreal_fetch.hlsl): their textures, S included,
+// are function parameters, not globals (README.md of the export).
 
 #define vec2 float2
 #define vec3 float3
@@ -16,8 +17,12 @@
 #define dFdx ddx
 #define dFdy ddy
 #define LOBE_STATIC static
+#ifndef LOBE_FETCH_AT
 #define LOBE_FETCH_AT(tex, texel, layer, level) tex.Load(int4(texel, layer, level))
+#endif
+#ifndef LOBE_SYNTHESIS_AT
 #define LOBE_SYNTHESIS_AT(texel, level) lobeSynthesis.Load(int3(texel, level)).xy
+#endif
 
 #ifndef LOBE_NO_TEXTURE_DECLARATIONS
 #if LOBE_HAS_COEFFICIENTS

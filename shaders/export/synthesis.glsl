@@ -7,8 +7,17 @@
 // each tap read through S, so the filter crosses the surface's synthesized
 // neighbours; the level of detail comes from the surface uv's derivatives (never
 // from S, whose jumps at seams would pick coarse mips there).
+//
+// lobeSynthesisTaps(uv) finds the taps' surface texels; LOBE_FETCH_TEXEL reads S at
+// them where the texture is in scope (the Unity and Unreal products get S as a node
+// input, like the arrays). Those products import S without its mips (an engine
+// would average coordinates): they define LOBE_SYNTHESIS_FROM_FINEST, and S_m(q) is
+// computed from mip 0 as synth::coordinateMips defines it, the same numbers the
+// stored mips hold. Unity counts texel rows from the bottom of an image
+// (LOBE_ROWS_FROM_BOTTOM): the taps are found in the export's convention (v = 0 the
+// top row) and only the fetches flip their rows.
 
-LOBE_STATIC ivec2 lobeTapTexel[4];
+LOBE_STATIC ivec2 lobeTapSurface[4];
 LOBE_STATIC int lobeTapLevel;
 LOBE_STATIC float lobeTapWeight[4];
 
@@ -17,23 +26,64 @@ ivec2 lobeWrap(ivec2 t, ivec2 size) {
   return t - size * ivec2(floor(vec2(t) / vec2(size)));
 }
 
+// Mip `level` of a chain whose finest level is size0: max(1, size0 >> level).
+ivec2 lobeMipSize(ivec2 size0, int level) {
+  return max(size0 >> level, ivec2(1, 1));
+}
+
+// Texel t (export convention) of an image of `size` texels as the fetch addresses it.
+ivec2 lobeRow(ivec2 t, ivec2 size) {
+#ifdef LOBE_ROWS_FROM_BOTTOM
+  return ivec2(t.x, size.y - 1 - t.y);
+#else
+  return t;
+#endif
+}
+
+// Where the fetch of S_level(q) reads S, and the sample texel it names.
+ivec2 lobeSynthesisTexel(ivec2 q, int level) {
+  ivec2 surface = ivec2(LOBE_SURFACE_WIDTH, LOBE_SURFACE_HEIGHT);
+#ifdef LOBE_SYNTHESIS_FROM_FINEST
+  return lobeRow(min(q * (1 << level), surface - ivec2(1, 1)), surface);
+#else
+  return lobeRow(q, lobeMipSize(surface, level));
+#endif
+}
+int lobeSynthesisLevel(int level) {
+#ifdef LOBE_SYNTHESIS_FROM_FINEST
+  return 0;
+#else
+  return level;
+#endif
+}
+ivec2 lobeSampleTexel(vec2 s, int level) {
+  ivec2 size = lobeMipSize(ivec2(LOBE_WIDTH, LOBE_HEIGHT), level);
+  ivec2 t = ivec2(s + 0.5);
+#ifdef LOBE_SYNTHESIS_FROM_FINEST
+  t = min(t / (1 << level), size - ivec2(1, 1));
+#endif
+  return lobeRow(t, size);
+}
+
 // The taps at uv; call it where control flow is uniform (it takes derivatives).
 void lobeSynthesisTaps(vec2 uv) {
+#ifdef LOBE_ROWS_FROM_BOTTOM
+  uv.y = 1.0 - uv.y;
+#endif
   vec2 t = uv * vec2(float(LOBE_SURFACE_WIDTH), float(LOBE_SURFACE_HEIGHT));
   vec2 dx = dFdx(t);
   vec2 dy = dFdy(t);
   float lod = 0.5 * log2(max(max(dot(dx, dx), dot(dy, dy)), 1e-12));
   lod = clamp(lod, 0.0, float(LOBE_SYNTHESIS_MIPS - 1));
   int level = int(floor(lod + 0.5));
-  ivec2 size = max(ivec2(LOBE_SURFACE_WIDTH, LOBE_SURFACE_HEIGHT) >> level, ivec2(1, 1));
+  ivec2 size = lobeMipSize(ivec2(LOBE_SURFACE_WIDTH, LOBE_SURFACE_HEIGHT), level);
   vec2 st = uv * vec2(size) - 0.5;
   vec2 base = floor(st);
   vec2 w = st - base;
   lobeTapLevel = level;
   for (int k = 0; k < 4; ++k) {
     ivec2 o = ivec2(k & 1, k >> 1);
-    ivec2 q = lobeWrap(ivec2(base) + o, size);
-    lobeTapTexel[k] = ivec2(LOBE_SYNTHESIS_AT(q, level) + 0.5);
+    lobeTapSurface[k] = lobeSynthesisTexel(lobeWrap(ivec2(base) + o, size), level);
     lobeTapWeight[k] = (o.x == 1 ? w.x : 1.0 - w.x) * (o.y == 1 ? w.y : 1.0 - w.y);
   }
 }

@@ -230,20 +230,42 @@ std::string slurp(const fs::path& p) {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
+// How the engine holds section 6.3's S and the arrays: GL's (every mip of S, rows
+// from the top); Unreal's (S's finest level alone: LOBE_SYNTHESIS_FROM_FINEST, as
+// unreal_fetch.hlsl defines it); Unity's (that, and every image's rows counted from
+// the bottom with uv's v flipped to match: LOBE_ROWS_FROM_BOTTOM, unity_fetch.hlsl).
+enum class EngineTextures { Gl, FinestSynthesis, RowsFromBottom };
+
+// The rows of a w x h image of `channels` floats per texel, bottom first.
+std::vector<float> flipRows(const std::vector<float>& image, int w, int h, int channels) {
+  std::vector<float> out(image.size());
+  const std::size_t row = std::size_t(w) * std::size_t(channels);
+  for (int y = 0; y < h; ++y)
+    std::copy_n(image.begin() + std::ptrdiff_t(std::size_t(y) * row), row,
+                out.begin() + std::ptrdiff_t(std::size_t(h - 1 - y) * row));
+  return out;
+}
+
 // Slices of the generated GLSL of the export in `dir` (read back as `in`) at w x h,
 // one per slicePairs(), the arrays uploaded as the manifest lays them out and, where
-// the export has one, section 6.3's coordinate map S with its mips.
+// the export has one, section 6.3's coordinate map S (as `engine` holds them).
 std::vector<std::vector<float>> generatedSlices(const fs::path& dir,
-                                                const exports::ImportedExport& in, int w, int h) {
+                                                const exports::ImportedExport& in, int w, int h,
+                                                EngineTextures engine = EngineTextures::Gl) {
   GlContext& ctx = context();
   const std::string generated = slurp(dir / "shaders/lobe_srbf.glsl");
   EXPECT_NE(generated.find("lobeReconstruct"), std::string::npos);
+  const bool fromBottom = engine == EngineTextures::RowsFromBottom;
+  const bool finestOnly = engine != EngineTextures::Gl;
   const std::string vert = "#version 430 core\n" + embeddedShaderSource("render/slice.vert");
-  const std::string frag = "#version 430 core\n" + generated +
+  const std::string frag = "#version 430 core\n" +
+                           std::string(finestOnly ? "#define LOBE_SYNTHESIS_FROM_FINEST 1\n" : "") +
+                           (fromBottom ? "#define LOBE_ROWS_FROM_BOTTOM 1\n" : "") + generated +
                            "\nuniform vec3 sliceLight;\nuniform vec3 sliceView;\nuniform vec2 "
                            "sliceSize;\nout vec4 colour;\nvoid main() {\n  vec2 uv = "
-                           "vec2(gl_FragCoord.x, sliceSize.y - gl_FragCoord.y) / sliceSize;\n  "
-                           "colour = vec4(lobeReconstruct(uv, sliceLight, sliceView), 1.0);\n}\n";
+                           "vec2(gl_FragCoord.x, sliceSize.y - gl_FragCoord.y) / sliceSize;\n" +
+                           (fromBottom ? "  uv.y = 1.0 - uv.y;\n" : "") +
+                           "  colour = vec4(lobeReconstruct(uv, sliceLight, sliceView), 1.0);\n}\n";
   const GLuint vs = compile(GL_VERTEX_SHADER, vert), fs_ = compile(GL_FRAGMENT_SHADER, frag);
   const GLuint program = glCreateProgram();
   glAttachShader(program, vs);
@@ -283,6 +305,13 @@ std::vector<std::vector<float>> generatedSlices(const fs::path& dir,
               float(uploaded.mip(int(mip))
                         .params[std::size_t(t) * std::size_t(in.layout.size()) + std::size_t(i)]);
       }
+      if (fromBottom)  // each layer's rows, bottom first (layers stack along z)
+        for (int layer = 0; layer < layers; ++layer) {
+          const auto first = data.begin() + std::ptrdiff_t(layer * texels * 4);
+          const std::vector<float> flipped =
+              flipRows(std::vector<float>(first, first + texels * 4), l.width, l.height, 4);
+          std::copy(flipped.begin(), flipped.end(), first);
+        }
       glTexSubImage3D(GL_TEXTURE_2D_ARRAY, GLint(mip), 0, 0, 0, l.width, l.height, layers, GL_RGBA,
                       GL_FLOAT, data.data());
     }
@@ -292,15 +321,16 @@ std::vector<std::vector<float>> generatedSlices(const fs::path& dir,
     glUniform1i(glGetUniformLocation(program, uniforms[c]), c);
   }
   GLuint synthesisTexture = 0;
-  if (in.synthesis) {  // S as the engine would hold it: RG float, every mip, unfiltered
-    const std::vector<synth::CoordinateMap> mips =
-        synth::coordinateMips(*in.synthesis, m["texture_synthesis"]["mips"].get<int>());
+  if (in.synthesis) {  // S as the engine would hold it: RG float, unfiltered
+    const std::vector<synth::CoordinateMap> mips = synth::coordinateMips(
+        *in.synthesis, finestOnly ? 1 : m["texture_synthesis"]["mips"].get<int>());
     glGenTextures(1, &synthesisTexture);
     glActiveTexture(GL_TEXTURE3);
     glBindTexture(GL_TEXTURE_2D, synthesisTexture);
     glTexStorage2D(GL_TEXTURE_2D, GLsizei(mips.size()), GL_RG32F, mips[0].width, mips[0].height);
     for (std::size_t mip = 0; mip < mips.size(); ++mip) {
-      const std::vector<float> xy(mips[mip].xy.begin(), mips[mip].xy.end());
+      std::vector<float> xy(mips[mip].xy.begin(), mips[mip].xy.end());
+      if (fromBottom) xy = flipRows(xy, mips[mip].width, mips[mip].height, 2);
       glTexSubImage2D(GL_TEXTURE_2D, GLint(mip), 0, 0, mips[mip].width, mips[mip].height, GL_RG,
                       GL_FLOAT, xy.data());
     }
@@ -392,6 +422,15 @@ TEST(ExportShader, GeneratedGlslReadsThroughTheSynthesisMapLikeTheRenderer) {
   // 40 x 24 surface texels on 20 x 12 pixels: lod 1 from the surface's derivatives.
   expectSameSlices(slices(uploaded, 20, 12, 1.0f, &*in.synthesis),
                    generatedSlices(dir, in, 20, 12));
+  // The Unity and Unreal products' reading (S's finest level alone, Unity's rows from
+  // the bottom) gives the same pixels, at the finest level and through S's mips.
+  for (const EngineTextures e : {EngineTextures::FinestSynthesis, EngineTextures::RowsFromBottom}) {
+    SCOPED_TRACE(int(e));
+    expectSameSlices(slices(uploaded, 40, 24, 0.0f, &*in.synthesis),
+                     generatedSlices(dir, in, 40, 24, e));
+    expectSameSlices(slices(uploaded, 20, 12, 1.0f, &*in.synthesis),
+                     generatedSlices(dir, in, 20, 12, e));
+  }
   fs::remove_all(dir);
 }
 

@@ -90,6 +90,10 @@ bool has(const std::string& shader, const char* array) {
   return shader.find(std::string("#define LOBE_HAS_") + array + " 1") != std::string::npos;
 }
 
+bool readsThroughSynthesis(const std::string& shader) {
+  return shader.find("#define LOBE_SYNTHESIS 1") != std::string::npos;
+}
+
 // The README's fenced ```LANG block that follows `marker`.
 std::string readmeBlock(const std::string& readme, const std::string& marker,
                         const std::string& lang) {
@@ -179,20 +183,38 @@ float4 main(float2 uv : TEXCOORD0) : SV_Target {
 // Shader Graph's generated code around a Custom Function node of Type File: the Core
 // RP names it uses (a stub of com.unity.render-pipelines.core's Texture.hlsl and the
 // D3D11 macros), the Blackboard properties of the README, the #include of the file
-// and the graph function's call of LobeReconstruct_float.
-const char* kUnityWrapper = R"(#define TEXTURE2D_ARRAY(name) Texture2DArray name
+// and the graph function's call of LobeReconstruct_float; with section 6.3's S, its
+// Texture 2D property and input too.
+std::string unityWrapper(bool synthesis) {
+  const std::string s = synthesis ? "1" : "0";
+  return "#define LOBE_WRAPPER_SYNTHESIS " + s + "\n" +
+         R"(#define TEXTURE2D(name) Texture2D name
+#define TEXTURE2D_ARRAY(name) Texture2DArray name
 #define SAMPLER(name) SamplerState name
 #define SAMPLE_TEXTURE2D_ARRAY(tex, s, coord, index) tex.Sample(s, float3(coord, index))
+#define LOAD_TEXTURE2D_LOD(tex, coord, lod) tex.Load(int3(coord, lod))
+#define LOAD_TEXTURE2D_ARRAY_LOD(tex, coord, index, lod) tex.Load(int4(coord, index, lod))
+struct UnityTexture2D {
+  TEXTURE2D(tex);
+  SAMPLER(samplerstate);
+};
 struct UnityTexture2DArray {
   TEXTURE2D_ARRAY(tex);
   SAMPLER(samplerstate);
 };
+UnityTexture2D UnityBuildTexture2DStructInternal(Texture2D tex, SamplerState s) {
+  UnityTexture2D result;
+  result.tex = tex;
+  result.samplerstate = s;
+  return result;
+}
 UnityTexture2DArray UnityBuildTexture2DArrayStructInternal(Texture2DArray tex, SamplerState s) {
   UnityTexture2DArray result;
   result.tex = tex;
   result.samplerstate = s;
   return result;
 }
+#define UnityBuildTexture2DStruct(n) UnityBuildTexture2DStructInternal(n, sampler##n)
 #define UnityBuildTexture2DArrayStruct(n) UnityBuildTexture2DArrayStructInternal(n, sampler##n)
 
 TEXTURE2D_ARRAY(lobeCoefficients);
@@ -201,6 +223,10 @@ TEXTURE2D_ARRAY(lobeCentres);
 SAMPLER(samplerlobeCentres);
 TEXTURE2D_ARRAY(lobeAlphas);
 SAMPLER(samplerlobeAlphas);
+#if LOBE_WRAPPER_SYNTHESIS
+TEXTURE2D(lobeSynthesis);
+SAMPLER(samplerlobeSynthesis);
+#endif
 
 #include "LobeSrbf.hlsl"
 
@@ -208,7 +234,11 @@ void SG_LobeGraph(float2 uv, float3 l, float3 v, out float3 Out) {
   float3 rho;
   LobeReconstruct_float(uv, l, v, UnityBuildTexture2DArrayStruct(lobeCoefficients),
                         UnityBuildTexture2DArrayStruct(lobeCentres),
-                        UnityBuildTexture2DArrayStruct(lobeAlphas), rho);
+                        UnityBuildTexture2DArrayStruct(lobeAlphas),
+#if LOBE_WRAPPER_SYNTHESIS
+                        UnityBuildTexture2DStruct(lobeSynthesis),
+#endif
+                        rho);
   Out = rho;
 }
 
@@ -218,6 +248,7 @@ float4 main(float2 uv : TEXCOORD0, float3 l : TEXCOORD1, float3 v : TEXCOORD2) :
   return float4(rho, 1.0);
 }
 )";
+}
 
 TEST_F(ExportCompile, UnityCustomFunctionCompilesInsideShaderGraphsWrapper) {
   for (const auto& [profile, _] : kProfiles) {
@@ -228,7 +259,10 @@ TEST_F(ExportCompile, UnityCustomFunctionCompilesInsideShaderGraphsWrapper) {
     for (const char* name : {"LobeReconstruct", "lobeCoefficients", "lobeCentres", "lobeAlphas",
                              "Texture 2D Array", "Type File"})
       EXPECT_NE(readme.find(name), std::string::npos) << name;
-    write(dir / "shaders/shader_graph.hlsl", kUnityWrapper);
+    const bool synthesis = readsThroughSynthesis(slurp(dir / "shaders/LobeSrbf.hlsl"));
+    EXPECT_EQ(synthesis, profile == "synthesis");
+    if (synthesis) EXPECT_NE(readme.find("`lobeSynthesis` (Texture 2D)"), std::string::npos);
+    write(dir / "shaders/shader_graph.hlsl", unityWrapper(synthesis));
     compile("-D -e main -S frag -V -o " + (dir / "unity.spv").string(),
             dir / "shaders/shader_graph.hlsl", dir / "unity.spv");
   }
@@ -236,7 +270,8 @@ TEST_F(ExportCompile, UnityCustomFunctionCompilesInsideShaderGraphsWrapper) {
 
 // The function Unreal's material translator generates for a Custom node: the
 // include at file scope, the node's inputs as parameters (a texture object input N
-// as `Texture2DArray N, SamplerState NSampler`), the Code as its body.
+// as `Texture2DArray N, SamplerState NSampler`; section 6.3's S as `Texture2D
+// lobeSynthesis, SamplerState lobeSynthesisSampler`), the Code as its body.
 std::string unrealWrapper(const std::string& ush, const std::string& code) {
   std::string params, args, globals;
   int k = 0;
@@ -249,6 +284,11 @@ std::string unrealWrapper(const std::string& ush, const std::string& code) {
     params += ", Texture2DArray " + n + ", SamplerState " + n + "Sampler";
     args += ", " + g + ", " + g + "Sampler";
     globals += "Texture2DArray " + g + ";\nSamplerState " + g + "Sampler;\n";
+  }
+  if (readsThroughSynthesis(ush)) {
+    params += ", Texture2D lobeSynthesis, SamplerState lobeSynthesisSampler";
+    args += ", Material_Texture2D_0, Material_Texture2D_0Sampler";
+    globals += "Texture2D Material_Texture2D_0;\nSamplerState Material_Texture2D_0Sampler;\n";
   }
   return R"(#define MaterialFloat float
 #define MaterialFloat2 float2
@@ -273,8 +313,12 @@ TEST_F(ExportCompile, UnrealIncludeCompilesInsideTheCustomNodesFunction) {
     const fs::path dir = dirOf("unreal", profile);
     const std::string code = readmeBlock(slurp(dir / "README.md"), "Code:", "hlsl");
     ASSERT_NE(code.find("LOBE_FETCH_TEXEL(uv)"), std::string::npos) << code;
-    write(dir / "shaders/custom_node.hlsl",
-          unrealWrapper(slurp(dir / "shaders/LobeSrbf.ush"), code));
+    const std::string ush = slurp(dir / "shaders/LobeSrbf.ush");
+    EXPECT_EQ(readsThroughSynthesis(ush), profile == "synthesis");
+    if (profile == "synthesis")
+      EXPECT_NE(slurp(dir / "README.md").find("Texture Object input `lobeSynthesis`"),
+                std::string::npos);
+    write(dir / "shaders/custom_node.hlsl", unrealWrapper(ush, code));
     compile("-D -e main -S frag -V -o " + (dir / "unreal.spv").string(),
             dir / "shaders/custom_node.hlsl", dir / "unreal.spv");
   }
@@ -341,7 +385,8 @@ TEST_F(ExportCompile, ParameterFetchesHappenOnlyAtTheEntryPoint) {
 }
 
 // Section 6.3's coordinate map S: written with its mips, documented in the manifest,
-// and read by the GLSL, HLSL and Godot shaders (compiled above with every profile).
+// and read by the GLSL, HLSL, Godot, Unity and Unreal shaders (compiled above with
+// every profile); the Unity and Unreal products also get S's finest level alone.
 TEST_F(ExportCompile, SynthesisProfileWritesTheMapAndShadersReadThroughIt) {
   for (const std::string& preset : kPresets) {
     SCOPED_TRACE(preset);
@@ -353,17 +398,22 @@ TEST_F(ExportCompile, SynthesisProfileWritesTheMapAndShadersReadThroughIt) {
     EXPECT_EQ(t["width"], 16);  // 4 x the 4 x 4 sample
     EXPECT_EQ(t["mips"], 5);
     EXPECT_TRUE(fs::exists(dir / t["file"].get<std::string>()));
-    EXPECT_NE(slurp(dir / "shaders/lobe_srbf.glsl").find("#define LOBE_SYNTHESIS 1"),
-              std::string::npos);
-    EXPECT_NE(slurp(dir / "shaders/lobe_srbf.hlsl").find("#define LOBE_SYNTHESIS 1"),
-              std::string::npos);
+    EXPECT_TRUE(readsThroughSynthesis(slurp(dir / "shaders/lobe_srbf.glsl")));
+    EXPECT_TRUE(readsThroughSynthesis(slurp(dir / "shaders/lobe_srbf.hlsl")));
     const auto plain = nlohmann::json::parse(slurp(dirOf(preset, "full") / "manifest.json"));
     EXPECT_EQ(plain["texture_synthesis"]["requested"], false);
     EXPECT_FALSE(fs::exists(dirOf(preset, "full") / "textures/synthesis.exr"));
   }
-  EXPECT_NE(slurp(dirOf("godot", "synthesis") / "shaders/lobe_srbf.gdshader")
-                .find("#define LOBE_SYNTHESIS 1"),
-            std::string::npos);
+  EXPECT_TRUE(
+      readsThroughSynthesis(slurp(dirOf("godot", "synthesis") / "shaders/lobe_srbf.gdshader")));
+  for (const auto& [preset, file] :
+       {std::pair{"unity", "shaders/LobeSrbf.hlsl"}, {"unreal", "shaders/LobeSrbf.ush"}}) {
+    SCOPED_TRACE(preset);
+    const fs::path dir = dirOf(preset, "synthesis");
+    EXPECT_TRUE(readsThroughSynthesis(slurp(dir / file)));
+    EXPECT_TRUE(fs::exists(dir / preset / "synthesis.exr"));
+    EXPECT_FALSE(fs::exists(dirOf(preset, "full") / preset / "synthesis.exr"));
+  }
 }
 
 // The import scripts, as far as this machine can check them: the C# against a stub

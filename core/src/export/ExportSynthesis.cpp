@@ -32,6 +32,25 @@ int synthesisMipCount(const synth::CoordinateMap& map) {
   return n;
 }
 
+namespace {
+
+// Half holds the integers up to 2048 exactly.
+bool storedAsHalf(const synth::CoordinateMap& map) {
+  return std::max(map.sampleWidth, map.sampleHeight) <= 2048;
+}
+
+}  // namespace
+
+void writeSynthesisFinest(const std::optional<synth::CoordinateMap>& map,
+                          const std::filesystem::path& dir, const std::string& sub,
+                          std::vector<std::string>& files) {
+  if (!map) return;
+  const std::string rel = sub + "/synthesis.exr";
+  writeExr(dir / rel, {std::vector<float>(map->xy.begin(), map->xy.end())},
+           {{map->width, map->height}}, {"S.x", "S.y"}, storedAsHalf(*map), false);
+  files.push_back(rel);
+}
+
 json writeSynthesis(const std::optional<synth::CoordinateMap>& map, const ExportModel& model,
                     const std::filesystem::path& dir, std::vector<std::string>& files) {
   if (!map)
@@ -46,7 +65,7 @@ json writeSynthesis(const std::optional<synth::CoordinateMap>& map, const Export
     images.emplace_back(m.xy.begin(), m.xy.end());
     sizes.push_back({m.width, m.height});
   }
-  const bool half = std::max(map->sampleWidth, map->sampleHeight) <= 2048;
+  const bool half = storedAsHalf(*map);
   const std::string rel = "textures/synthesis.exr";
   writeExr(dir / rel, images, sizes, {"S.x", "S.y"}, half, true);
   files.push_back(rel);

@@ -28,6 +28,13 @@ nlohmann::json writeSynthesis(const std::optional<synth::CoordinateMap>& map,
                               const ExportModel& model, const std::filesystem::path& dir,
                               std::vector<std::string>& files);
 
+// Writes dir/SUB/synthesis.exr, S's finest level alone (the engines' importers
+// would average coordinates into mips: their shaders compute S's mips from it), with
+// the precision of textures/synthesis.exr. Nothing without a map.
+void writeSynthesisFinest(const std::optional<synth::CoordinateMap>& map,
+                          const std::filesystem::path& dir, const std::string& sub,
+                          std::vector<std::string>& files);
+
 // The number of mips S's file holds and the shaders read (the surface's chain to
 // 1 x 1; lookups clamp to the parameters' coarsest mip).
 int synthesisMipCount(const synth::CoordinateMap& map);

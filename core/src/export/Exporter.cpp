@@ -135,6 +135,7 @@ ExportReport exportProject(const Project& project, const ExportOptions& options)
       break;
     case Preset::Unity:
       writeAtlases(model, dir, "unity", report.files);
+      writeSynthesisFinest(synthesis, dir, "unity", report.files);
       writeText(dir, "unity/Editor/LobeImport.cs",
                 std::string(templateText("engines/LobeImport.cs")), report.files);
       so.language = ShaderLanguage::Unity;
@@ -143,6 +144,7 @@ ExportReport exportProject(const Project& project, const ExportOptions& options)
       break;
     case Preset::Unreal:
       writeAtlases(model, dir, "unreal", report.files);
+      writeSynthesisFinest(synthesis, dir, "unreal", report.files);
       writeText(dir, "unreal/lobe_import.py", std::string(templateText("engines/lobe_import.py")),
                 report.files);
       so.language = ShaderLanguage::Unreal;

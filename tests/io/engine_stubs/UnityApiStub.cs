@@ -86,6 +86,8 @@ namespace UnityEditor
         public bool isReadable { get; set; }
         public bool mipmapEnabled { get; set; }
         public int maxTextureSize { get; set; }
+        public FilterMode filterMode { get; set; }
+        public TextureWrapMode wrapMode { get; set; }
         public TextureImporterCompression textureCompression { get; set; }
         public TextureImporterPlatformSettings GetDefaultPlatformTextureSettings() { return null; }
         public void SetPlatformTextureSettings(TextureImporterPlatformSettings platformSettings) { }

@@ -4,7 +4,9 @@
 // then Lobe > Build Texture2DArrays. For every unity/<category>_mip<m>.exr it sets
 // the import settings the values need (signed half floats: linear, uncompressed,
 // readable, no mips, no resizing), then copies each layer of each mip's atlas into
-// the array: layer L is the L-th block of rows from the top of the atlas.
+// the array: layer L is the L-th block of rows from the top of the atlas. Where the
+// export has section 6.3's coordinate map S (unity/synthesis.exr, finest level only),
+// it imports S as a Texture2D the shader reads exactly: float, Point, no mips.
 using System.IO;
 using UnityEditor;
 using UnityEngine;
@@ -37,10 +39,15 @@ public static class LobeImport
             if (!File.Exists(first)) continue;  // a category the export left out
             BuildArray(folder, category, manifest, half);
         }
+        string synthesis = Path.Combine(folder, "unity", "synthesis.exr");
+        if (File.Exists(synthesis))
+            Debug.Log("Lobe: " + synthesis + ": " + ImportLinear(synthesis, false, FilterMode.Point).width
+                      + " texels wide");
         AssetDatabase.SaveAssets();
     }
 
-    static Texture2D ImportAtlas(string path, bool half)
+    // A linear, uncompressed texture without mips, as the file holds it.
+    static Texture2D ImportLinear(string path, bool half, FilterMode filter)
     {
         TextureImporter importer = (TextureImporter)AssetImporter.GetAtPath(path);
         importer.textureType = TextureImporterType.Default;
@@ -51,6 +58,8 @@ public static class LobeImport
         importer.isReadable = true;             // GetPixels below
         importer.mipmapEnabled = false;         // the fitted mips are the other files
         importer.maxTextureSize = 16384;
+        importer.filterMode = filter;
+        importer.wrapMode = TextureWrapMode.Repeat;
         importer.textureCompression = TextureImporterCompression.Uncompressed;
         TextureImporterPlatformSettings settings = importer.GetDefaultPlatformTextureSettings();
         settings.format = half ? TextureImporterFormat.RGBAHalf : TextureImporterFormat.RGBAFloat;
@@ -64,7 +73,8 @@ public static class LobeImport
     static void BuildArray(string folder, string category, Manifest manifest, bool half)
     {
         Mip finest = manifest.mips[0];
-        Texture2D atlas0 = ImportAtlas(Path.Combine(folder, "unity", category + "_mip0.exr"), half);
+        Texture2D atlas0 = ImportLinear(Path.Combine(folder, "unity", category + "_mip0.exr"), half,
+                                         FilterMode.Bilinear);
         int layers = atlas0.height / finest.height;
         Texture2DArray array = new Texture2DArray(finest.width, finest.height, layers,
             half ? TextureFormat.RGBAHalf : TextureFormat.RGBAFloat, manifest.mips.Length, true);
@@ -74,7 +84,8 @@ public static class LobeImport
         {
             Mip mip = manifest.mips[m];
             Texture2D atlas = m == 0 ? atlas0
-                : ImportAtlas(Path.Combine(folder, "unity", category + "_mip" + m + ".exr"), half);
+                : ImportLinear(Path.Combine(folder, "unity", category + "_mip" + m + ".exr"), half,
+                               FilterMode.Bilinear);
             Color[] pixels = atlas.GetPixels(0);  // rows from the bottom of the image
             for (int layer = 0; layer < layers; ++layer)
             {

@@ -6,6 +6,9 @@ enabled). It imports every unreal/<category>_mip0.exr atlas of the export into
 compression (RGBA16F, no block compression), sRGB off, no mips, no resizing, wrap.
 Slicing the atlas into layers and setting the fitted mips (unreal/<category>_mip<m>.exr)
 cannot be done through Unreal's Python API; README.md says how to finish by hand.
+Where the export has section 6.3's coordinate map S (unreal/synthesis.exr, finest
+level only), it imports S with the same settings and nearest filtering: the shader
+reads it exactly.
 """
 
 import json
@@ -17,7 +20,7 @@ CATEGORIES = ("coefficients", "centres", "alphas")
 DESTINATION = "/Game/Lobe"
 
 
-def import_atlas(path):
+def import_linear(path, texture_filter=unreal.TextureFilter.TF_DEFAULT):
     task = unreal.AssetImportTask()
     task.filename = path
     task.destination_path = DESTINATION
@@ -32,6 +35,7 @@ def import_atlas(path):
     texture.set_editor_property("never_stream", True)
     texture.set_editor_property("address_x", unreal.TextureAddress.TA_WRAP)
     texture.set_editor_property("address_y", unreal.TextureAddress.TA_WRAP)
+    texture.set_editor_property("filter", texture_filter)
     unreal.EditorAssetLibrary.save_loaded_asset(texture)
     return texture
 
@@ -45,10 +49,14 @@ def main():
         if not os.path.exists(path):
             continue  # a category the export left out
         layers = len(manifest["textures"][category]["layers"])
-        texture = import_atlas(path)
+        texture = import_linear(path)
         unreal.log("Lobe: %s: %d layers of %dx%d stacked from the top" % (
             texture.get_path_name(), layers, manifest["mips"][0]["width"],
             manifest["mips"][0]["height"]))
+    synthesis = os.path.join(folder, "synthesis.exr")
+    if os.path.exists(synthesis):
+        texture = import_linear(synthesis, unreal.TextureFilter.TF_NEAREST)
+        unreal.log("Lobe: %s: section 6.3's coordinate map S" % texture.get_path_name())
 
 
 if __name__ == "__main__":
