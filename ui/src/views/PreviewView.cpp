@@ -73,6 +73,7 @@ PreviewView::PreviewView(StudioDocument* document, QWidget* parent)
   });
   connect(document_, &StudioDocument::projectChanged, this, [this] {
     parametersDirty_ = true;
+    invalidateSynthesis(true);  // another project: no S of the last one on it
     update();
   });
   connect(document_, &StudioDocument::parametersChanged, this, [this] {
@@ -217,14 +218,75 @@ void PreviewView::setTiling(double repeats) {
 
 void PreviewView::setSynthesis(bool on) {
   synthesis_ = on;
-  synthesisDirty_ = true;
+  invalidateSynthesis(true);
   update();
 }
 
 void PreviewView::setSurfaceSamples(int n) {
   surfaceSamples_ = std::clamp(n, 2, 16);
-  synthesisDirty_ = true;
+  invalidateSynthesis(true);
   update();
+}
+
+void PreviewView::invalidateSynthesis(bool showTiling) {
+  ++synthesisRequest_;
+  synthesisRunning_ = false;
+  synthesized_.reset();
+  synthesisDirty_ = true;
+  synthesisShowsTiling_ = synthesisShowsTiling_ || showTiling;
+}
+
+synth::CoordinateMap PreviewView::surfaceSynthesis(const ParameterLayout& layout, int width,
+                                                   int height, std::vector<double> finest,
+                                                   int samples) {
+  const gpu::ParameterMips mips(layout, {gpu::ParameterMip{width, height, std::move(finest)}});
+  const gpu::ParameterMip& f = mips.mip(0);
+  synth::SynthesisSettings settings;
+  settings.width = samples * f.width;
+  settings.height = samples * f.height;
+  return synth::synthesizeCoordinates(
+      synth::appearanceFeatures(mips.layout(), f.width, f.height, f.params.data()), settings);
+}
+
+// Section 6.3's S takes about a second: it is synthesized on a pool thread from a
+// copy of the finest level, like the measured read below, and uploaded by the paint
+// after it arrives, unless a newer request made it stale.
+void PreviewView::startSynthesis() {
+  const int request = ++synthesisRequest_;
+  synthesisRunning_ = true;
+  emit statusMessage(tr("Synthesizing the surface's coordinate map S (tiling until it is ready)"));
+  const Project& p = document_->project();
+  QPointer<PreviewView> self(this);
+  QThreadPool::globalInstance()->start([self, request, layout = p.settings.layout(), w = p.width,
+                                        h = p.height, params = p.params,
+                                        samples = surfaceSamples_]() mutable {
+    std::shared_ptr<const synth::CoordinateMap> map;
+    QString problem;
+    try {
+      map = std::make_shared<const synth::CoordinateMap>(
+          surfaceSynthesis(layout, w, h, std::move(params), samples));
+    } catch (const std::exception& e) {
+      problem = QString::fromUtf8(e.what());
+    }
+    QMetaObject::invokeMethod(
+        qApp,
+        [self, request, map, problem] {
+          if (!self) return;
+          if (request != self->synthesisRequest_) {
+            ++self->droppedSyntheses_;
+            return;
+          }
+          self->synthesisRunning_ = false;
+          self->synthesized_ = map;
+          emit self->synthesisArrived();
+          if (!problem.isEmpty()) {
+            log::warning("3D preview: synthesis: " + problem.toStdString());
+            emit self->statusMessage(tr("Synthesis failed: %1").arg(problem));
+          }
+          self->update();
+        },
+        Qt::QueuedConnection);
+  });
 }
 
 void PreviewView::initializeGL() {
@@ -299,8 +361,8 @@ Project PreviewView::shownProject() const {
 
 void PreviewView::ensureResources() {
   // Anything uploaded here changes what the next frame shows.
-  if (parametersDirty_ || synthesisDirty_ || (rawDirty_ && sideBySide_) || measured_ ||
-      !meshUploaded_ || glMeshKind_ != mesh_)
+  if (parametersDirty_ || synthesisDirty_ || synthesized_ || (rawDirty_ && sideBySide_) ||
+      measured_ || !meshUploaded_ || glMeshKind_ != mesh_)
     ++resourceVersion_;
   if (parametersDirty_) {
     if (document_->hasProject()) {
@@ -310,24 +372,24 @@ void PreviewView::ensureResources() {
       scene_->setParameters(nullptr);
     }
     parametersDirty_ = false;
-    synthesisDirty_ = true;
+    // The renderer keeps the S shown where it fits the new parameters' size.
+    if (!scene_->hasSynthesis()) shownSynthesis_.reset();
+    invalidateSynthesis(false);
   }
   if (synthesisDirty_) {
-    if (synthesis_ && document_->hasProject()) {
-      const gpu::ParameterMips mips = gpu::ParameterMips::fromProject(document_->project());
-      const gpu::ParameterMip& finest = mips.mip(0);
-      synth::SynthesisSettings settings;
-      settings.width = surfaceSamples_ * finest.width;
-      settings.height = surfaceSamples_ * finest.height;
-      const synth::CoordinateMap map = synth::synthesizeCoordinates(
-          synth::appearanceFeatures(mips.layout(), finest.width, finest.height,
-                                    finest.params.data()),
-          settings);
-      scene_->setSynthesis(&map);
-    } else {
+    const bool wanted = synthesis_ && document_->hasProject();
+    if (synthesisShowsTiling_ || !wanted) {
       scene_->setSynthesis(nullptr);
+      shownSynthesis_.reset();
     }
+    synthesisShowsTiling_ = false;
+    if (wanted) startSynthesis();
     synthesisDirty_ = false;
+    scene_->prepare();
+  }
+  if (synthesized_) {
+    scene_->setSynthesis(synthesized_.get());
+    shownSynthesis_ = std::move(synthesized_);
     scene_->prepare();
   }
   if (rawDirty_ && sideBySide_) {
@@ -403,8 +465,9 @@ std::vector<double> PreviewView::frameKey() const {
 void PreviewView::paintGL() {
   // A paint that nothing shown has changed for (a repaint the window asked
   // for) shows the last frame again: on a software GL a render takes a second.
-  const bool resourcesPending = parametersDirty_ || synthesisDirty_ || (rawDirty_ && sideBySide_) ||
-                                measured_ || !meshUploaded_ || glMeshKind_ != mesh_;
+  const bool resourcesPending = parametersDirty_ || synthesisDirty_ || synthesized_ ||
+                                (rawDirty_ && sideBySide_) || measured_ || !meshUploaded_ ||
+                                glMeshKind_ != mesh_;
   if (!composed_.isNull() && !resourcesPending && composedKey_ == frameKey()) {
     ++reusedFrames_;
     QPainter gl(this);

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "lobe/gpu/Camera.h"
+#include "lobe/synth/CoordinateSynthesis.h"
 
 class QPainter;
 
@@ -77,10 +78,25 @@ class PreviewView : public QOpenGLWidget {
   // through the synthesized coordinate map S (synth/CoordinateSynthesis.h, from the
   // fitted parameters) instead of the tiled sample, at the same texel density
   // (the tiling still counts samples). The raw half stays the tiled measured data.
+  // S is synthesized on a pool thread (about a second for a 32 x 32 sample): the
+  // preview shows tiling until it arrives (a parameter update of the same project
+  // keeps the S shown until the new one arrives). A toggle, a surface size, a new
+  // project or new parameters make a synthesis on its way stale: its S is dropped.
   void setSynthesis(bool on);
   bool synthesis() const { return synthesis_; }
   void setSurfaceSamples(int n);  // 2..16
   int surfaceSamples() const { return surfaceSamples_; }
+  // True from the paint that starts a synthesis until its S arrives (or is dropped).
+  bool synthesisRunning() const { return synthesisRunning_; }
+  // The S the frames are rendered through (null: tiling).
+  const synth::CoordinateMap* shownSynthesis() const { return shownSynthesis_.get(); }
+  // Syntheses whose S arrived stale and was dropped.
+  int droppedSyntheses() const { return droppedSyntheses_; }
+  // The preview's S for a surface of samples x samples copies of a finest level of
+  // width x height texels (texel-major parameters of `layout`, rounded to half as
+  // the GPU holds them), what the pool thread computes.
+  static synth::CoordinateMap surfaceSynthesis(const ParameterLayout& layout, int width, int height,
+                                               std::vector<double> finest, int samples);
   gpu::Camera& camera() { return camera_; }
   void resetCamera();
 
@@ -98,6 +114,8 @@ class PreviewView : public QOpenGLWidget {
  signals:
   void statusMessage(const QString& text);
   void lightsChanged();
+  // The S of the latest synthesis arrived (before the paint that uploads it).
+  void synthesisArrived();
 
  protected:
   void initializeGL() override;
@@ -112,6 +130,9 @@ class PreviewView : public QOpenGLWidget {
   void loadCamera();
   void releaseGl();
   void startMeasuredRead();
+  void startSynthesis();
+  // A synthesis on its way is stale; with showTiling the S shown goes too.
+  void invalidateSynthesis(bool showTiling);
   void ensureResources();
   // The project with the lobes that solo and hide leave out at mu = 0.
   Project shownProject() const;
@@ -138,6 +159,11 @@ class PreviewView : public QOpenGLWidget {
   bool synthesis_ = false;
   int surfaceSamples_ = 4;
   bool synthesisDirty_ = true;
+  bool synthesisShowsTiling_ = true;  // the next synthesis starts from tiling
+  bool synthesisRunning_ = false;
+  int synthesisRequest_ = 0, droppedSyntheses_ = 0;
+  std::shared_ptr<const synth::CoordinateMap> synthesized_;     // arrived, not yet uploaded
+  std::shared_ptr<const synth::CoordinateMap> shownSynthesis_;  // uploaded
   gpu::Camera camera_;
 
   // Everything on the GPU, in this widget's context (gpu/MaterialRenderer.h).
