@@ -1,10 +1,11 @@
 // Section 6.3's coordinate map S (synth/CoordinateSynthesis.h): determinism for a
-// seed, periodicity when asked, coordinates in range, and less repetition than
-// plain tiling on a generated material.
+// seed and any thread count, periodicity when asked, coordinates in range, less
+// repetition than plain tiling and the sample's statistics on a generated material.
 
 #include "lobe/synth/CoordinateSynthesis.h"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <cmath>
 
@@ -106,6 +107,61 @@ TEST(CoordinateSynthesis, RepeatsLessThanTiling) {
   const CoordinateMap s = synthesizeCoordinates(f, surface(64, 64, 1));
   const double synthesized = periodAutocorrelation(throughMap(s, f), 64, 64, 16, 16);
   EXPECT_LT(synthesized, 0.5);
+}
+
+// Histogram preservation: every sample texel is shown about as often as a uniform
+// use would (16 times on a 4 x 4-sample surface), more evenly than without the
+// histogram weight, and the surface keeps every feature's mean and variance within
+// 5 % (the acceptance of docs/BENCHMARKS.md "Texture synthesis"), for three seeds.
+TEST(CoordinateSynthesis, KeepsTheSamplesHistogram) {
+  const FeatureImage& f = defaultFeatures();
+  // RMS over sample texels of uses / expected uses - 1.
+  const auto spread = [&f](const CoordinateMap& m) {
+    std::vector<double> uses(std::size_t(f.width) * f.height, 0.0);
+    for (int y = 0; y < m.height; ++y)
+      for (int x = 0; x < m.width; ++x) uses[std::size_t(m.y(x, y)) * f.width + m.x(x, y)] += 1.0;
+    const double expected = double(m.width) * m.height / double(uses.size());
+    double sum = 0.0;
+    for (double u : uses) sum += (u / expected - 1.0) * (u / expected - 1.0);
+    return std::sqrt(sum / double(uses.size()));
+  };
+  // The largest relative change of a feature's mean (against its spread: the
+  // features are centred) and variance over the surface, against the sample's.
+  const auto worstChange = [&f](const CoordinateMap& m) {
+    double worst = 0.0;
+    for (int c = 0; c < f.dims; ++c) {
+      double sm = 0, sv = 0, mm = 0, mv = 0;
+      const int n = f.width * f.height, nm = m.width * m.height;
+      for (int t = 0; t < n; ++t) sm += f.values[std::size_t(t) * f.dims + c] / n;
+      for (int t = 0; t < n; ++t) sv += std::pow(f.values[std::size_t(t) * f.dims + c] - sm, 2) / n;
+      for (int y = 0; y < m.height; ++y)
+        for (int x = 0; x < m.width; ++x) mm += f.at(m.x(x, y), m.y(x, y))[c] / nm;
+      for (int y = 0; y < m.height; ++y)
+        for (int x = 0; x < m.width; ++x)
+          mv += std::pow(f.at(m.x(x, y), m.y(x, y))[c] - mm, 2) / nm;
+      worst = std::max({worst, std::abs(mm - sm) / std::sqrt(sv), std::abs(mv - sv) / sv});
+    }
+    return worst;
+  };
+  for (std::uint64_t seed : {1, 2, 3}) {
+    SCOPED_TRACE(seed);
+    const CoordinateMap with = synthesizeCoordinates(f, surface(64, 64, seed));
+    SynthesisSettings none = surface(64, 64, seed);
+    none.histogram = 0.0;
+    const CoordinateMap without = synthesizeCoordinates(f, none);
+    // Measured: 0.087, 0.075, 0.075 against 0.180, 0.119, 0.103 without.
+    EXPECT_LT(spread(with), 0.1);
+    EXPECT_LT(spread(with), spread(without));
+    EXPECT_LT(worstChange(with), 0.05);
+  }
+}
+
+// The live histogram counts are taken in a fixed order: one thread or many, the
+// same map.
+TEST(CoordinateSynthesis, IsTheSameOnOneThread) {
+  const CoordinateMap many = synthesizeCoordinates(defaultFeatures(), surface(48, 40, 5));
+  tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+  EXPECT_EQ(synthesizeCoordinates(defaultFeatures(), surface(48, 40, 5)).xy, many.xy);
 }
 
 TEST(CoordinateSynthesis, MipsPointIntoTheSampleMips) {

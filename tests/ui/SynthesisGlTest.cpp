@@ -103,6 +103,8 @@ class SynthesisGlTest : public QObject {
     view->repaint();
     QCOMPARE(view->samplesAcross(), 4);
     QVERIFY(std::abs(view->tiledRepetition() - 1.0) < 1e-6);
+    qInfo("large surface: repetition %.3f tiled, %.3f synthesized", view->tiledRepetition(),
+          view->synthesizedRepetition());
     QVERIFY2(view->synthesizedRepetition() < 0.5,
              qPrintable(QString::number(view->synthesizedRepetition())));
     save(window.panelContent("largesurface")->grab().toImage(), "large-surface.png");

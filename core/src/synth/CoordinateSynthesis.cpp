@@ -273,54 +273,83 @@ CoordinateMap synthesizeCoordinates(const FeatureImage& sample, const SynthesisS
         // Histogram preservation (Kopf et al. 2007): a texel the surface already
         // shows more often than a uniform use would costs more, so the surface keeps
         // the sample's mean and variance instead of favouring its typical texels.
-        std::vector<float> overuse(std::size_t(W) * H, 0.0f);
+        // The counts are live: the texels of a sub-pass choose in a fixed order
+        // (row-major, bands of rows), each seeing the choices made before it, so
+        // that many texels cannot jump onto the same under-used texel at once (with
+        // the counts of the previous sub-pass a stronger weight overshoots). The
+        // neighbourhood distances, the expensive part, are computed in parallel.
+        std::vector<float> uses(std::size_t(W) * H, 0.0f);
         for (std::size_t i = 0; i < before.x.size(); ++i)
-          overuse[std::size_t(before.y[i]) * W + before.x[i]] += 1.0f;
+          uses[std::size_t(before.y[i]) * W + before.x[i]] += 1.0f;
         const float expected = float(before.x.size()) / float(W * H);
-        for (float& u : overuse)
-          u = 1.0f + float(s.histogram) * std::max(0.0f, u / expected - 1.0f);
-        tbb::parallel_for(0, S.height, [&](int py) {
-          if ((py & 1) != (sub >> 1)) return;
-          std::vector<float> target(static_cast<std::size_t>(N));
-          std::vector<int> candidates;
-          for (int px = sub & 1; px < S.width; px += 2) {
-            // The surface's neighbourhood: the features its neighbours show.
-            float* o = target.data();
-            for (int dy = -kRadius; dy <= kRadius; ++dy)
-              for (int dx = -kRadius; dx <= kRadius; ++dx) {
-                const std::size_t q = neighbour(before, px, py, dx, dy);
-                const float* f = E.stack.at(before.x[q], before.y[q]);
-                o = std::copy(f, f + D, o);
+        const int perTexel = 1 + 9 * k;  // itself, then k per 3 x 3 neighbour
+        const int columns = (S.width - (sub & 1) + 1) / 2;
+        const int bandRows = 16;
+        std::vector<std::int32_t> candidates(std::size_t(bandRows) * columns * perTexel);
+        std::vector<float> distances(candidates.size());
+        std::vector<std::uint8_t> counts(std::size_t(bandRows) * columns);
+        for (int row0 = sub >> 1; row0 < S.height; row0 += 2 * bandRows) {
+          const int rows = std::min(bandRows, (S.height - row0 + 1) / 2);
+          tbb::parallel_for(0, rows, [&](int r) {
+            const int py = row0 + 2 * r;
+            std::vector<float> target(static_cast<std::size_t>(N));
+            for (int c = 0; c < columns; ++c) {
+              const int px = (sub & 1) + 2 * c;
+              // The surface's neighbourhood: the features its neighbours show.
+              float* o = target.data();
+              for (int dy = -kRadius; dy <= kRadius; ++dy)
+                for (int dx = -kRadius; dx <= kRadius; ++dx) {
+                  const std::size_t q = neighbour(before, px, py, dx, dy);
+                  const float* f = E.stack.at(before.x[q], before.y[q]);
+                  o = std::copy(f, f + D, o);
+                }
+              const std::size_t slot = std::size_t(r) * columns + c;
+              std::int32_t* cand = candidates.data() + slot * perTexel;
+              int n = 0;
+              const std::size_t self = before.index(px, py);
+              cand[n++] = before.y[self] * W + before.x[self];
+              for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                  const std::size_t q = neighbour(before, px, py, dx, dy);
+                  const int ux = before.x[q] - h * dx, uy = before.y[q] - h * dy;
+                  const int u = wrap(uy, H) * W + wrap(ux, W);
+                  // Coherence does not continue across the sample's edge: the sample
+                  // tiles without a seam, so a patch that did would grow into the
+                  // tiling itself (a perfect match) and repeat at its period. Only
+                  // the texels similar to the wrapped one stay candidates there.
+                  const bool wraps = ux < 0 || ux >= W || uy < 0 || uy >= H;
+                  for (int i = wraps ? 1 : 0; i < k; ++i)
+                    cand[n++] = E.similar[std::size_t(u) * k + i];
+                }
+              counts[slot] = std::uint8_t(n);
+              for (int i = 0; i < n; ++i) {
+                const float* b = E.neighbourhoods.data() + std::size_t(cand[i]) * N;
+                float d = 0.0f;
+                for (int t = 0; t < N; ++t) d += (target[t] - b[t]) * (target[t] - b[t]);
+                distances[slot * perTexel + i] = d;
               }
-            candidates.clear();
-            const std::size_t self = before.index(px, py);
-            candidates.push_back(before.y[self] * W + before.x[self]);
-            for (int dy = -1; dy <= 1; ++dy)
-              for (int dx = -1; dx <= 1; ++dx) {
-                const std::size_t q = neighbour(before, px, py, dx, dy);
-                const int ux = before.x[q] - h * dx, uy = before.y[q] - h * dy;
-                const int u = wrap(uy, H) * W + wrap(ux, W);
-                // Coherence does not continue across the sample's edge: the sample
-                // tiles without a seam, so a patch that did would grow into the
-                // tiling itself (a perfect match) and repeat at its period. Only
-                // the texels similar to the wrapped one stay candidates there.
-                const bool wraps = ux < 0 || ux >= W || uy < 0 || uy >= H;
-                for (int i = wraps ? 1 : 0; i < k; ++i)
-                  candidates.push_back(E.similar[std::size_t(u) * k + i]);
-              }
-            int best = candidates.front();
-            float bestError = std::numeric_limits<float>::max();
-            for (int u : candidates) {
-              const float* b = E.neighbourhoods.data() + std::size_t(u) * N;
-              float d = 0.0f;
-              for (int c = 0; c < N; ++c) d += (target[c] - b[c]) * (target[c] - b[c]);
-              d *= overuse[std::size_t(u)];
-              if (d < bestError) bestError = d, best = u;  // strictly better: ties keep the first
             }
-            S.x[self] = best % W;
-            S.y[self] = best / W;
-          }
-        });
+          });
+          for (int r = 0; r < rows; ++r)
+            for (int c = 0; c < columns; ++c) {
+              const std::size_t slot = std::size_t(r) * columns + c;
+              const std::int32_t* cand = candidates.data() + slot * perTexel;
+              const float* dist = distances.data() + slot * perTexel;
+              uses[std::size_t(cand[0])] -= 1.0f;  // this texel's own use, decided anew
+              int best = cand[0];
+              float bestError = std::numeric_limits<float>::max();
+              for (int i = 0; i < counts[slot]; ++i) {
+                const float over =
+                    std::max(0.0f, (uses[std::size_t(cand[i])] + 1.0f) / expected - 1.0f);
+                const float d = dist[i] * (1.0f + float(s.histogram) * over);
+                if (d < bestError) bestError = d, best = cand[i];  // ties keep the first
+              }
+              uses[std::size_t(best)] += 1.0f;
+              const std::size_t self = S.index((sub & 1) + 2 * c, row0 + 2 * r);
+              S.x[self] = best % W;
+              S.y[self] = best / W;
+            }
+        }
       }
   }
   CoordinateMap out{s.width, s.height, W, H, s.periodic, {}};

@@ -28,7 +28,9 @@
 //      its own coordinate on ties. A candidate's distance grows with how much
 //      more often than uniformly the surface already shows it (histogram
 //      preservation, Kopf et al. 2007), so the surface keeps the sample's mean
-//      and variance. Coherence stops at the sample's edges: a
+//      and variance; the counts are live within a sub-pass (its texels choose
+//      in a fixed row-major order, each seeing the choices before it; the
+//      distances are computed in parallel). Coherence stops at the sample's edges: a
 //      candidate u that wraps around the sample is replaced by its similar
 //      texels, so that patches cannot grow into the (seamless) tiling itself.
 //
@@ -76,8 +78,9 @@ struct SynthesisSettings {
   double jitter = 0.5;  // r: jitter amplitude in units of the level's spacing
   int coherence = 4;    // k of the k-coherent candidates
   // Histogram weight (Kopf et al. 2007): a candidate's neighbourhood distance is
-  // multiplied by 1 + histogram * max(0, uses / expected uses - 1).
-  double histogram = 1.0;
+  // multiplied by 1 + histogram * max(0, uses / expected uses - 1), `uses`
+  // counting the choices made so far (live counts, the texel itself included).
+  double histogram = 3.0;
 };
 
 // S: sample texel coordinates per surface texel, x and y interleaved, row-major,
