@@ -2,11 +2,13 @@
 // common.glsl when the export has one (LOBE_SYNTHESIS): uv spans the synthesized
 // surface of LOBE_SURFACE_WIDTH x LOBE_SURFACE_HEIGHT finest-level texels, whose
 // texel p of mip m shows the arrays' texel S_m(p) of mip m. LOBE_FETCH_TEXEL(uv)
-// blends the arrays at the 4 taps GL's bilinear filter would read on the surface at
-// the mip nearest its level of detail (LINEAR_MIPMAP_NEAREST, as the renderer does),
-// each tap read through S, so the filter crosses the surface's synthesized
-// neighbours; the level of detail comes from the surface uv's derivatives (never
-// from S, whose jumps at seams would pick coarse mips there).
+// blends the arrays at the taps GL's bilinear filter would read on the surface at
+// the two mips around its level of detail, each tap read through S, so the filter
+// crosses the surface's synthesized neighbours; the level of detail comes from the
+// surface uv's derivatives (never from S, whose jumps at seams would pick coarse
+// mips there). As in the renderer (render/parameters.glsl), the two mips are
+// blended over the middle half of each level interval only (level weight
+// clamp(2 fract(lod) - 1/2, 0, 1)): 4 taps where it is 0 or 1, 8 in between.
 //
 // lobeSynthesisTaps(uv) finds the taps' surface texels; LOBE_FETCH_TEXEL reads S at
 // them where the texture is in scope (the Unity and Unreal products get S as a node
@@ -17,9 +19,10 @@
 // (LOBE_ROWS_FROM_BOTTOM): the taps are found in the export's convention (v = 0 the
 // top row) and only the fetches flip their rows.
 
-LOBE_STATIC ivec2 lobeTapSurface[4];
-LOBE_STATIC int lobeTapLevel;
-LOBE_STATIC float lobeTapWeight[4];
+LOBE_STATIC ivec2 lobeTapSurface[8];
+LOBE_STATIC int lobeTapLevel[8];
+LOBE_STATIC float lobeTapWeight[8];
+LOBE_STATIC int lobeTapCount;
 
 // t modulo size, for negative t too (GLSL leaves % of negative numbers undefined).
 ivec2 lobeWrap(ivec2 t, ivec2 size) {
@@ -75,15 +78,23 @@ void lobeSynthesisTaps(vec2 uv) {
   vec2 dy = dFdy(t);
   float lod = 0.5 * log2(max(max(dot(dx, dx), dot(dy, dy)), 1e-12));
   lod = clamp(lod, 0.0, float(LOBE_SYNTHESIS_MIPS - 1));
-  int level = int(floor(lod + 0.5));
-  ivec2 size = lobeMipSize(ivec2(LOBE_SURFACE_WIDTH, LOBE_SURFACE_HEIGHT), level);
-  vec2 st = uv * vec2(size) - 0.5;
-  vec2 base = floor(st);
-  vec2 w = st - base;
-  lobeTapLevel = level;
-  for (int k = 0; k < 4; ++k) {
-    ivec2 o = ivec2(k & 1, k >> 1);
-    lobeTapSurface[k] = lobeSynthesisTexel(lobeWrap(ivec2(base) + o, size), level);
-    lobeTapWeight[k] = (o.x == 1 ? w.x : 1.0 - w.x) * (o.y == 1 ? w.y : 1.0 - w.y);
+  lod = floor(lod) + clamp(2.0 * fract(lod) - 0.5, 0.0, 1.0);
+  int level0 = int(floor(lod));
+  float f = lod - float(level0);
+  lobeTapCount = f == 0.0 ? 4 : 8;
+  for (int i = 0; i < 2; ++i) {
+    int level = min(level0 + i, LOBE_SYNTHESIS_MIPS - 1);
+    ivec2 size = lobeMipSize(ivec2(LOBE_SURFACE_WIDTH, LOBE_SURFACE_HEIGHT), level);
+    vec2 st = uv * vec2(size) - 0.5;
+    vec2 base = floor(st);
+    vec2 w = st - base;
+    float levelWeight = i == 0 ? 1.0 - f : f;
+    for (int k = 0; k < 4; ++k) {
+      ivec2 o = ivec2(k & 1, k >> 1);
+      lobeTapSurface[4 * i + k] = lobeSynthesisTexel(lobeWrap(ivec2(base) + o, size), level);
+      lobeTapLevel[4 * i + k] = level;
+      lobeTapWeight[4 * i + k] =
+          levelWeight * (o.x == 1 ? w.x : 1.0 - w.x) * (o.y == 1 ? w.y : 1.0 - w.y);
+    }
   }
 }

@@ -119,21 +119,27 @@ TrilinearTaps trilinearTaps(vec2 uv) {
 
 // Filter-then-reconstruct through S: the hardware cannot filter across S's seams, so
 // the parameters are blended here, bilinearly across the surface's synthesized
-// neighbours at the mip nearest the surface's level of detail (GL's
-// LINEAR_MIPMAP_NEAREST: 4 exact fetches per layer; the trilinear 8 would cost
-// about 1.5 times the plain frame on llvmpipe, which runs both sides of any branch,
-// docs/BENCHMARKS.md), then rho^ once per light. Reconstruct-then-filter through S
-// reads all 8 trilinear taps.
+// neighbours on the two mips around the surface's level of detail, then rho^ once
+// per light. The two mips are blended over the middle half of each level interval
+// only (the level weight clamp(2 fract(lod) - 1/2, 0, 1), a narrowed trilinear
+// blend: 4 exact fetches per layer where it is 0 or 1, 8 in between): GL's full
+// trilinear blend, 8 taps everywhere, costs 1.46 times the plain frame on
+// llvmpipe, this one 1.16 times (docs/BENCHMARKS.md). Reconstruct-then-filter
+// through S reads all 8 trilinear taps at GL's level of detail.
+float synthesisBlendedLod(float lod) {
+  return floor(lod) + clamp(2.0 * fract(lod) - 0.5, 0.0, 1.0);
+}
+
 void loadFilteredParameters(vec2 uv) {
   int maxLevel = min(textureQueryLevels(synthesisMap), textureQueryLevels(srbfMuTexture)) - 1;
   ivec2 size0 = textureSize(synthesisMap, 0);
-  float lod = synthesisLod(uv, maxLevel);
-  // A whole level, one tap set: the taps of levels[0] with weight 1.
-  TrilinearTaps taps = trilinearTapsAt(uv, floor(lod + 0.5), maxLevel, size0);
+  float lod = synthesisBlendedLod(synthesisLod(uv, maxLevel));
+  TrilinearTaps taps = trilinearTapsAt(uv, lod, maxLevel, size0);
+  int count = fract(lod) == 0.0 ? 4 : 8;  // a whole level: the 4 taps of levels[0]
   for (int j = 0; j < LOBE_J; ++j) texelMu[j] = vec3(0.0);
   for (int i = 0; i < LOBE_J * LOBE_NP; ++i) texelCentre[i] = vec4(0.0);
   for (int m = 0; m < LOBE_ALPHA_LAYERS; ++m) texelAlpha[m] = vec4(0.0);
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < count; ++k) {
     float w = taps.weight[k];
     int level = taps.level[k];
     ivec2 p = ivec2(texelFetch(synthesisMap, taps.texel[k], level).xy);

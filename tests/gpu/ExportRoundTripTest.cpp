@@ -372,12 +372,17 @@ std::vector<std::vector<float>> generatedSlices(const fs::path& dir,
 }
 
 // The generated shader's slices equal the renderer's on the same numbers.
+// Pixels `margin` or more from the edges of a w x h slice only, where margin > 0 (a
+// slice clamps at its edges, the generated shader wraps the surface).
 void expectSameSlices(const std::vector<std::vector<float>>& reference,
-                      const std::vector<std::vector<float>>& generated) {
+                      const std::vector<std::vector<float>>& generated, int w = 0, int h = 0,
+                      int margin = 0) {
   ASSERT_EQ(reference.size(), generated.size());
   double worst = 0.0, peak = 0.0;
   for (std::size_t s = 0; s < reference.size(); ++s)
     for (std::size_t i = 0; i < reference[s].size(); ++i) {
+      const int x = margin ? int(i / 3) % w : 0, y = margin ? int(i / 3) / w : 0;
+      if (margin && (x < margin || y < margin || x >= w - margin || y >= h - margin)) continue;
       peak = std::max(peak, double(std::abs(reference[s][i])));
       const double tol = 1e-4 * std::abs(reference[s][i]) + 1e-6;
       worst = std::max(worst, std::abs(double(reference[s][i]) - generated[s][i]) / tol);
@@ -422,6 +427,10 @@ TEST(ExportShader, GeneratedGlslReadsThroughTheSynthesisMapLikeTheRenderer) {
   // 40 x 24 surface texels on 20 x 12 pixels: lod 1 from the surface's derivatives.
   expectSameSlices(slices(uploaded, 20, 12, 1.0f, &*in.synthesis),
                    generatedSlices(dir, in, 20, 12));
+  // On 27 x 16 pixels the level of detail is log2(1.5): both mips blend (8 taps),
+  // between texel centres.
+  expectSameSlices(slices(uploaded, 27, 16, float(std::log2(1.5)), &*in.synthesis),
+                   generatedSlices(dir, in, 27, 16), 27, 16, 2);
   // The Unity and Unreal products' reading (S's finest level alone, Unity's rows from
   // the bottom) gives the same pixels, at the finest level and through S's mips.
   for (const EngineTextures e : {EngineTextures::FinestSynthesis, EngineTextures::RowsFromBottom}) {

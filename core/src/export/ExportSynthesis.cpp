@@ -89,9 +89,11 @@ json writeSynthesis(const std::optional<synth::CoordinateMap>& map, const Export
            "texel p of mip m holds (x, y), the integer texel of the parameter arrays' mip m that "
            "surface texel p of mip m shows (mip m of the surface is max(1, size >> m)); uv spans "
            "the surface; take the level of detail from the surface uv's derivatives (GL's "
-           "formula, in surface texels), clamp it to min(mips, parameter_mips) - 1, round it to "
-           "the nearest mip, read S with texelFetch (no filtering) at the 4 bilinear taps of the "
-           "surface's mip and blend the parameters of the 4 sample texels with the taps' weights"}};
+           "formula, in surface texels), clamp it to min(mips, parameter_mips) - 1, narrow the "
+           "blend of its two mips to the middle half of the level interval (lod' = floor(lod) + "
+           "clamp(2 fract(lod) - 1/2, 0, 1)), read S with texelFetch (no filtering) at the 4 "
+           "bilinear taps of the surface on each of the two mips around lod' and blend the "
+           "parameters of the sample texels with the taps' trilinear weights at lod'"}};
 }
 
 }  // namespace lobe::exports

@@ -90,14 +90,14 @@ std::string fetchTexelMacro(const ExportModel& m, const TexelLayout& t, bool syn
     std::string s =
         "#define LOBE_FETCH_TEXEL(uv) \\\n  lobeSynthesisTaps(uv); \\\n"
         "  for (int lobeI = 0; lobeI < LOBE_TEXEL_LAYERS; ++lobeI) lobeT[lobeI] = vec4(0.0, 0.0, "
-        "0.0, 0.0); \\\n  for (int lobeK = 0; lobeK < 4; ++lobeK) { \\\n"
+        "0.0, 0.0); \\\n  for (int lobeK = 0; lobeK < lobeTapCount; ++lobeK) { \\\n"
         "    ivec2 lobeTexel = lobeSampleTexel(LOBE_SYNTHESIS_AT(lobeTapSurface[lobeK], "
-        "lobeSynthesisLevel(lobeTapLevel)), lobeTapLevel); \\";
+        "lobeSynthesisLevel(lobeTapLevel[lobeK])), lobeTapLevel[lobeK]); \\";
     for (int c = 0; c < kCategoryCount; ++c)
       for (int layer = 0; layer < m.layers(Category(c)); ++layer)
         s += "\n    lobeT[" + std::to_string(t.first[c] + layer) + "] += lobeTapWeight[lobeK] * " +
              "LOBE_FETCH_AT(" + kTextureName[c] + ", lobeTexel, " + std::to_string(layer) +
-             ", lobeTapLevel); \\";
+             ", lobeTapLevel[lobeK]); \\";
     return s + "\n  }\n";
   }
   std::string s = "#define LOBE_FETCH_TEXEL(uv)";
