@@ -248,7 +248,7 @@ synth::CoordinateMap PreviewView::surfaceSynthesis(const ParameterLayout& layout
       synth::appearanceFeatures(mips.layout(), f.width, f.height, f.params.data()), settings);
 }
 
-// Section 6.3's S takes about a second: it is synthesized on a pool thread from a
+// Section 6.3's S takes a second or two: it is synthesized on a pool thread from a
 // copy of the finest level, like the measured read below, and uploaded by the paint
 // after it arrives, unless a newer request made it stale.
 void PreviewView::startSynthesis() {

@@ -78,7 +78,7 @@ class PreviewView : public QOpenGLWidget {
   // through the synthesized coordinate map S (synth/CoordinateSynthesis.h, from the
   // fitted parameters) instead of the tiled sample, at the same texel density
   // (the tiling still counts samples). The raw half stays the tiled measured data.
-  // S is synthesized on a pool thread (about a second for a 32 x 32 sample): the
+  // S is synthesized on a pool thread (a second or two for a 32 x 32 sample): the
   // preview shows tiling until it arrives (a parameter update of the same project
   // keeps the S shown until the new one arrives). A toggle, a surface size, a new
   // project or new parameters make a synthesis on its way stale: its S is dropped.
