@@ -32,6 +32,25 @@ int synthesisMipCount(const synth::CoordinateMap& map) {
   return n;
 }
 
+namespace {
+
+// Half holds the integers up to 2048 exactly.
+bool storedAsHalf(const synth::CoordinateMap& map) {
+  return std::max(map.sampleWidth, map.sampleHeight) <= 2048;
+}
+
+}  // namespace
+
+void writeSynthesisFinest(const std::optional<synth::CoordinateMap>& map,
+                          const std::filesystem::path& dir, const std::string& sub,
+                          std::vector<std::string>& files) {
+  if (!map) return;
+  const std::string rel = sub + "/synthesis.exr";
+  writeExr(dir / rel, {std::vector<float>(map->xy.begin(), map->xy.end())},
+           {{map->width, map->height}}, {"S.x", "S.y"}, storedAsHalf(*map), false);
+  files.push_back(rel);
+}
+
 json writeSynthesis(const std::optional<synth::CoordinateMap>& map, const ExportModel& model,
                     const std::filesystem::path& dir, std::vector<std::string>& files) {
   if (!map)
@@ -46,7 +65,7 @@ json writeSynthesis(const std::optional<synth::CoordinateMap>& map, const Export
     images.emplace_back(m.xy.begin(), m.xy.end());
     sizes.push_back({m.width, m.height});
   }
-  const bool half = std::max(map->sampleWidth, map->sampleHeight) <= 2048;
+  const bool half = storedAsHalf(*map);
   const std::string rel = "textures/synthesis.exr";
   writeExr(dir / rel, images, sizes, {"S.x", "S.y"}, half, true);
   files.push_back(rel);
@@ -70,9 +89,11 @@ json writeSynthesis(const std::optional<synth::CoordinateMap>& map, const Export
            "texel p of mip m holds (x, y), the integer texel of the parameter arrays' mip m that "
            "surface texel p of mip m shows (mip m of the surface is max(1, size >> m)); uv spans "
            "the surface; take the level of detail from the surface uv's derivatives (GL's "
-           "formula, in surface texels), clamp it to min(mips, parameter_mips) - 1, round it to "
-           "the nearest mip, read S with texelFetch (no filtering) at the 4 bilinear taps of the "
-           "surface's mip and blend the parameters of the 4 sample texels with the taps' weights"}};
+           "formula, in surface texels), clamp it to min(mips, parameter_mips) - 1, narrow the "
+           "blend of its two mips to the middle half of the level interval (lod' = floor(lod) + "
+           "clamp(2 fract(lod) - 1/2, 0, 1)), read S with texelFetch (no filtering) at the 4 "
+           "bilinear taps of the surface on each of the two mips around lod' and blend the "
+           "parameters of the sample texels with the taps' trilinear weights at lod'"}};
 }
 
 }  // namespace lobe::exports
