@@ -6,9 +6,13 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <span>
 
 #include "ModelTestUtil.h"
 #include "lobe/btf/Btf.h"
+#include "lobe/fit/CpuGradientBackend.h"
 #include "lobe/fit/GaussNewtonSystem.h"
 #include "lobe/model/ModelConstants.h"
 #include "lobe/model/SrbfReference.h"
@@ -202,6 +206,66 @@ TEST(GaussNewtonSystem, MatrixAloneIsTheSystemsMatrix) {
     EXPECT_TRUE(H == Hsystem) << "stride " << s << ": max difference "
                               << (H - Hsystem).cwiseAbs().maxCoeff();
   }
+}
+
+// The backend's Gauss-Newton matrix (CpuGaussNewtonKernel.h, SIMD lanes, the sums
+// of each chunk in double) against the double assembly above, element by element
+// relative to the Cauchy-Schwarz bound sqrt(H_aa H_bb) of each entry: within 5e-6 in
+// double lanes (measured up to 1.1e-6: the bound directions and sqrt(w) are float)
+// and within 2e-5 in float lanes (measured up to 1.5e-6: float rows and sums,
+// fastExp, rsqrt with one Newton step). Layouts with remainders in every tile loop (J = 5, Np = 2;
+// J = 3, Np = 6 with a capped lobe), both free sets and several strides.
+void expectBackendMatrixMatches(const ParameterLayout& L, const std::vector<double>& x,
+                                const Btf& btf, int texel, const std::vector<int>& free,
+                                int stride) {
+  for (const Precision precision : {Precision::Double, Precision::Float}) {
+    CpuGradientBackend backend(precision);
+    backend.bind(btf);
+    Eigen::MatrixXd H(free.size(), free.size()), Href;
+    const GaussNewtonItem item{texel, x.data(), H.data()};
+    ASSERT_TRUE(backend.gaussNewtonMatrices(L, std::span(&item, 1), free, stride));
+    gaussNewtonMatrix(btf, texel, L, x.data(), free, Href, stride);
+    double worst = 0.0;
+    for (int a = 0; a < H.rows(); ++a)
+      for (int b = 0; b < H.cols(); ++b) {
+        const double bound = std::sqrt(Href(a, a) * Href(b, b));
+        if (bound > 0.0)
+          worst = std::max(worst, std::abs(H(a, b) - Href(a, b)) / bound);
+        else
+          EXPECT_EQ(H(a, b), 0.0);
+      }
+    const double tolerance = precision == Precision::Double ? 5e-6 : 2e-5;
+    EXPECT_LE(worst, tolerance) << (precision == Precision::Double ? "double" : "float")
+                                << " lanes, J = " << L.J << ", Np = " << L.Np << ", stride "
+                                << stride;
+    if (std::getenv("LOBE_TEST_VERBOSE"))
+      std::printf("J %d Np %d stride %d %s: largest relative difference %.3g\n", L.J, L.Np, stride,
+                  precision == Precision::Double ? "double" : "float", worst);
+  }
+}
+
+TEST(GaussNewtonSystem, BackendMatrixMatchesTheDoubleAssembly) {
+  for (int seed = 1; seed <= 2; ++seed) {
+    for (const ParameterLayout L : {ParameterLayout{8, 3}, ParameterLayout{5, 2}}) {
+      const Btf btf = testing::randomBtf(2, testing::randomSampling(24, 23, 85.0, seed), seed);
+      auto x = testing::randomParameters(L, 30 + seed, 0.5, 6.0);
+      std::vector<int> all(L.size()), fixed(L.alphaOffset());
+      for (int i = 0; i < L.size(); ++i) all[i] = i;
+      for (int i = 0; i < L.alphaOffset(); ++i) fixed[i] = i;
+      for (const int stride : {1, 3, 8}) {
+        expectBackendMatrixMatches(L, x, btf, 1, all, stride);
+        expectBackendMatrixMatches(L, x, btf, 0, fixed, stride);
+      }
+    }
+  }
+  const ParameterLayout L{3, 6};
+  const Btf btf = testing::randomBtf(1, testing::randomSampling(6, 6, 80.0, 5), 5);
+  auto x = testing::randomParameters(L, 55, 0.5, 3.0);
+  for (int n = 0; n < L.Np; ++n) x[L.lambda(2, n)] = -32.0;  // lobe 2 over the exponent cap
+  std::vector<int> all(L.size());
+  for (int i = 0; i < L.size(); ++i) all[i] = i;
+  expectBackendMatrixMatches(L, x, btf, 0, all, 1);
+  expectBackendMatrixMatches(L, x, btf, 0, all, 2);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <immintrin.h>
 #endif
 
+#include "CpuGaussNewtonKernel.h"
 #include "CpuGradientKernel.h"
 #include "lobe/btf/Btf.h"
 
@@ -19,9 +20,9 @@ namespace lobe {
 
 namespace {
 
-template <class T>
-Scratch<T>& scratchFor(const ParameterLayout& L) {
-  thread_local Scratch<T> s;
+template <class S>
+S& scratchFor(const ParameterLayout& L) {
+  thread_local S s;
   s.resize(L.J, L.Np);
   return s;
 }
@@ -100,6 +101,7 @@ void CpuGradientBackend::bind(const Btf& btf) {
   // upsampling, and a fresh allocation each time cost its zero fill and page
   // faults (about a tenth of a 64^2 fit's profile) and briefly held two bands.
   if (!data_) data_ = std::make_unique<Data>();
+  if (subsample_) subsample_->stride = 0;  // formed again on the next use
   Data& d = *data_;
   d.K = btf.pairCount();
   d.Kp = (d.K + kBlock - 1) / kBlock * kBlock;
@@ -140,9 +142,9 @@ void CpuGradientBackend::evaluate(const ParameterLayout& L, std::span<const Eval
     tbb::parallel_for(std::size_t(0), items.size(), [&](std::size_t i) {
       const DenormalsAreZero daz;
       if (precision_ == Precision::Float)
-        evaluateTexel<float, NP>(*data_, L, items[i], mask, scratchFor<float>(L));
+        evaluateTexel<float, NP>(*data_, L, items[i], mask, scratchFor<Scratch<float>>(L));
       else
-        evaluateTexel<double, NP>(*data_, L, items[i], mask, scratchFor<double>(L));
+        evaluateTexel<double, NP>(*data_, L, items[i], mask, scratchFor<Scratch<double>>(L));
     });
   });
 }
@@ -154,11 +156,32 @@ void CpuGradientBackend::muSystems(const ParameterLayout& L, std::span<const MuS
     tbb::parallel_for(std::size_t(0), items.size(), [&](std::size_t i) {
       const DenormalsAreZero daz;
       if (precision_ == Precision::Float)
-        muSystemTexel<float, NP>(*data_, L, items[i], scratchFor<float>(L));
+        muSystemTexel<float, NP>(*data_, L, items[i], scratchFor<Scratch<float>>(L));
       else
-        muSystemTexel<double, NP>(*data_, L, items[i], scratchFor<double>(L));
+        muSystemTexel<double, NP>(*data_, L, items[i], scratchFor<Scratch<double>>(L));
     });
   });
+}
+
+bool CpuGradientBackend::gaussNewtonMatrices(const ParameterLayout& L,
+                                             std::span<const GaussNewtonItem> items,
+                                             std::span<const int> free, int stride) {
+  checkLayout(L);
+  if (!subsample_) subsample_ = std::make_unique<Subsample>();
+  formSubsample(*data_, std::max(1, stride), *subsample_);
+  withVariates(L.Np, [&](auto np) {
+    constexpr int NP = decltype(np)::value;
+    tbb::parallel_for(std::size_t(0), items.size(), [&](std::size_t i) {
+      const DenormalsAreZero daz;
+      if (precision_ == Precision::Float)
+        gaussNewtonTexel<float, NP>(*subsample_, L, items[i], free,
+                                    scratchFor<GnScratch<float>>(L));
+      else
+        gaussNewtonTexel<double, NP>(*subsample_, L, items[i], free,
+                                     scratchFor<GnScratch<double>>(L));
+    });
+  });
+  return true;
 }
 
 double CpuGradientBackend::flopsPerEvaluation(int K, const ParameterLayout& L) {

@@ -194,7 +194,8 @@ template <class T, int NP>
 // lobes into rho^ of Eq. (8)/(11). One exp is a chain of 15 dependent operations;
 // U lobes at once keep U chains in flight (4 measured 6 % faster than 1).
 // Per sample and lobe: 8 Np - 1 (exponent) + 1 (cap) + 1 (exp) + 6 (rho^) FLOPs.
-template <int U, class T, int NP>
+// Stride: the distance of the rows of G and RG in blocks.
+template <int U, class T, int NP, int Stride = kChunkBlocks>
 [[gnu::always_inline]] inline void lobesOfBlock(const Unpacked<T>& p, const PsiBlock<T, NP>& psi,
                                                 int j, Vec<T>* G, Vec<T>* RG, Vec<T> (&rhoHat)[3]) {
   using V = Vec<T>;
@@ -216,8 +217,8 @@ template <int U, class T, int NP>
   }
   S::expInRange(g);
   for (int u = 0; u < U; ++u) {
-    G[(j + u) * kChunkBlocks] = g[u];
-    RG[(j + u) * kChunkBlocks] = e[u] <= eMax ? g[u] : V{};
+    G[(j + u) * Stride] = g[u];
+    RG[(j + u) * Stride] = e[u] <= eMax ? g[u] : V{};
     for (int c = 0; c < 3; ++c) rhoHat[c] = p.mu[3 * (j + u) + c] * g[u] + rhoHat[c];
   }
 }

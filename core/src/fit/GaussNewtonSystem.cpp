@@ -20,6 +20,13 @@ namespace lobe {
 // of three of the whole row, about 4x fewer operations for J = 8, Np = 3.
 namespace {
 
+// The layout index of lobe j's local parameter q in [0, 4 Np): (v, 0..2) the
+// centre of variate v, (v, 3) its bandwidth.
+int localIndex(const ParameterLayout& L, int j, int q) {
+  const int v = q / 4, a = q % 4;
+  return a < 3 ? L.xi(j, v) + a : L.lambda(j, v);
+}
+
 // withGradient false: H alone, from the subsampled pairs only (E and g are not
 // formed, and the pairs outside the subsample are not visited).
 double assemble(const Btf& btf, int texel, const ParameterLayout& L, const double* x,
@@ -146,69 +153,95 @@ double assemble(const Btf& btf, int texel, const ParameterLayout& L, const doubl
   SDD.triangularView<Eigen::StrictlyUpper>() = SDD.transpose();
   // The alpha rows against the lobe-local ones: sum_c mu_jc (sum a_c d_j^T), and
   // against mu(j, c): sum a_c G_j.
-  MatrixXd AD(nAlpha, nLocal), AG(nAlpha, 3 * J);
+  GaussNewtonBlocks B;
+  B.SDD = std::move(SDD);
+  B.GG = std::move(GG);
+  B.GD = std::move(GD);
+  B.AA = std::move(AA);
+  B.AD.resize(nAlpha, nLocal);
+  B.AG.resize(nAlpha, 3 * J);
   for (int j = 0; j < J; ++j) {
     const auto block = [&](int c) { return AcD[c].middleCols(j * perLobe, perLobe); };
-    AD.middleCols(j * perLobe, perLobe) =
+    B.AD.middleCols(j * perLobe, perLobe) =
         mu(j, 0) * block(0) + mu(j, 1) * block(1) + mu(j, 2) * block(2);
-    for (int c = 0; c < 3; ++c) AG.col(3 * j + c) = AcG[c].col(j);
+    for (int c = 0; c < 3; ++c) B.AG.col(3 * j + c) = AcG[c].col(j);
   }
-  // The subsample stands for all K pairs.
-  if (stride > 1)
-    for (MatrixXd* b : {&SDD, &GG, &GD, &AA, &AD, &AG}) *b *= double(stride);
-
-  // Assemble in the layout's order, then keep the free rows and columns.
-  const int n = L.size();
-  MatrixXd H = MatrixXd::Zero(n, n);
-  VectorXd g = VectorXd::Zero(n);
-  auto localIndex = [&](int j, int q) {  // q in [0, perLobe): (v, 0..2) centre, (v, 3) bandwidth
-    const int v = q / 4, a = q % 4;
-    return a < 3 ? L.xi(j, v) + a : L.lambda(j, v);
-  };
-  const MatrixXd M = mu * mu.transpose();
-  for (int j = 0; j < J; ++j) {
-    for (int jj = 0; jj < J; ++jj) {
-      for (int c = 0; c < 3; ++c) H(L.mu(j, c), L.mu(jj, c)) = GG(j, jj);
-      for (int p = 0; p < perLobe; ++p)
-        for (int q = 0; q < perLobe; ++q)
-          H(localIndex(j, p), localIndex(jj, q)) =
-              M(j, jj) * SDD(j * perLobe + p, jj * perLobe + q);
-      for (int c = 0; c < 3; ++c)
-        for (int q = 0; q < perLobe; ++q) {
-          const double h = GD(j, jj * perLobe + q) * mu(jj, c);
-          H(L.mu(j, c), localIndex(jj, q)) = h;
-          H(localIndex(jj, q), L.mu(j, c)) = h;
-        }
-    }
-    for (int c = 0; c < 3; ++c) g[L.mu(j, c)] = gMu[3 * j + c];
-    for (int q = 0; q < perLobe; ++q) g[localIndex(j, q)] = gLocal[j * perLobe + q];
-  }
-  for (int i = 0; i < nAlpha; ++i) {
-    const int ai = L.alphaOffset() + i;
-    for (int ii = 0; ii < nAlpha; ++ii) H(ai, L.alphaOffset() + ii) = AA(i, ii);
+  Hfree.resize(int(free.size()), int(free.size()));
+  gaussNewtonFromBlocks(L, x, B, stride, free, Hfree.data());
+  if (gfree) {
+    // g in the layout's order (the same places as H's rows), then the free entries.
+    VectorXd g = VectorXd::Zero(L.size());
     for (int j = 0; j < J; ++j) {
-      for (int q = 0; q < perLobe; ++q) {
-        H(ai, localIndex(j, q)) = AD(i, j * perLobe + q);
-        H(localIndex(j, q), ai) = AD(i, j * perLobe + q);
-      }
-      for (int c = 0; c < 3; ++c) {
-        H(ai, L.mu(j, c)) = AG(i, 3 * j + c);
-        H(L.mu(j, c), ai) = AG(i, 3 * j + c);
-      }
+      for (int c = 0; c < 3; ++c) g[L.mu(j, c)] = gMu[3 * j + c];
+      for (int q = 0; q < perLobe; ++q) g[localIndex(L, j, q)] = gLocal[j * perLobe + q];
     }
-    g[ai] = gAlpha[i];
-  }
-  const int nf = int(free.size());
-  Hfree.resize(nf, nf);
-  if (gfree) gfree->resize(nf);
-  for (int a = 0; a < nf; ++a) {
-    if (gfree) (*gfree)[a] = g[free[a]];
-    for (int b = 0; b < nf; ++b) Hfree(a, b) = H(free[a], free[b]);
+    for (int i = 0; i < nAlpha; ++i) g[L.alphaOffset() + i] = gAlpha[i];
+    gfree->resize(int(free.size()));
+    for (std::size_t a = 0; a < free.size(); ++a) (*gfree)[Eigen::Index(a)] = g[free[a]];
   }
   return E;
 }
 
 }  // namespace
+
+void GaussNewtonBlocks::resize(int J, int Np) {
+  const int nLocal = 4 * Np * J, nAlpha = 2 * Np;
+  SDD.setZero(nLocal, nLocal);
+  GG.setZero(J, J);
+  GD.setZero(J, nLocal);
+  AA.setZero(nAlpha, nAlpha);
+  AD.setZero(nAlpha, nLocal);
+  AG.setZero(nAlpha, 3 * J);
+}
+
+void gaussNewtonFromBlocks(const ParameterLayout& L, const double* x, const GaussNewtonBlocks& B,
+                           int stride, std::span<const int> free, double* Hfree) {
+  using Eigen::MatrixXd;
+  const int J = L.J, perLobe = 4 * L.Np, nAlpha = 2 * L.Np;
+  Eigen::Matrix<double, Eigen::Dynamic, 3> mu(J, 3);
+  for (int j = 0; j < J; ++j)
+    for (int c = 0; c < 3; ++c) mu(j, c) = x[L.mu(j, c)];
+  // Assemble in the layout's order, then keep the free rows and columns. The
+  // subsample stands for all K pairs: every block times the stride.
+  const double s = double(std::max(1, stride));
+  const int n = L.size();
+  MatrixXd H = MatrixXd::Zero(n, n);
+  const MatrixXd M = s * (mu * mu.transpose());
+  for (int j = 0; j < J; ++j) {
+    for (int jj = 0; jj < J; ++jj) {
+      for (int c = 0; c < 3; ++c) H(L.mu(j, c), L.mu(jj, c)) = s * B.GG(j, jj);
+      for (int p = 0; p < perLobe; ++p)
+        for (int q = 0; q < perLobe; ++q)
+          H(localIndex(L, j, p), localIndex(L, jj, q)) =
+              M(j, jj) * B.SDD(j * perLobe + p, jj * perLobe + q);
+      for (int c = 0; c < 3; ++c)
+        for (int q = 0; q < perLobe; ++q) {
+          const double h = s * B.GD(j, jj * perLobe + q) * mu(jj, c);
+          H(L.mu(j, c), localIndex(L, jj, q)) = h;
+          H(localIndex(L, jj, q), L.mu(j, c)) = h;
+        }
+    }
+  }
+  for (int i = 0; i < nAlpha; ++i) {
+    const int ai = L.alphaOffset() + i;
+    for (int ii = 0; ii < nAlpha; ++ii) H(ai, L.alphaOffset() + ii) = s * B.AA(i, ii);
+    for (int j = 0; j < J; ++j) {
+      for (int q = 0; q < perLobe; ++q) {
+        const double h = s * B.AD(i, j * perLobe + q);
+        H(ai, localIndex(L, j, q)) = h;
+        H(localIndex(L, j, q), ai) = h;
+      }
+      for (int c = 0; c < 3; ++c) {
+        const double h = s * B.AG(i, 3 * j + c);
+        H(ai, L.mu(j, c)) = h;
+        H(L.mu(j, c), ai) = h;
+      }
+    }
+  }
+  const std::size_t nf = free.size();
+  for (std::size_t a = 0; a < nf; ++a)
+    for (std::size_t b = 0; b < nf; ++b) Hfree[a + b * nf] = H(free[a], free[b]);
+}
 
 double gaussNewtonSystem(const Btf& btf, int texel, const ParameterLayout& L, const double* x,
                          const std::vector<int>& free, Eigen::MatrixXd& H, Eigen::VectorXd& g,

@@ -1,7 +1,9 @@
 // TexelFitter's Levenberg-Marquardt end game (docs/FITTING.md, stage 5): the
 // texels in lockstep, E, g and trial points from the backend or the double
-// reference, the Gauss-Newton matrix from GaussNewtonSystem, and the prior's
-// gradient and Hessian diagonal when it is part of the objective.
+// reference, the Gauss-Newton matrix from the backend's SIMD kernel where it has
+// one (CpuGradientBackend, CpuGaussNewtonKernel.h) and from GaussNewtonSystem
+// otherwise, and the prior's gradient and Hessian diagonal when it is part of the
+// objective.
 
 #include "TexelFitterRun.h"
 #include "lobe/fit/GaussNewtonSystem.h"
@@ -52,6 +54,7 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
   };
   // E = E_err + E_addl when a prior is set (Eq. 9): the polish then stays in the
   // basin the smoothness keeps, instead of leaving it for E_err alone.
+  bool onBackendH = false;
   const auto systems = [&](std::vector<State*>& which) {
     if (onBackend) {
       std::vector<EvalItem> items(which.size());
@@ -61,6 +64,13 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
       }
       backend_.evaluate(L, items, freeBlocks);
       progress.outcome().evaluations += int(items.size());
+      // J^T J in the backend's SIMD lanes where it has them (CpuGradientBackend).
+      std::vector<GaussNewtonItem> matrices(which.size());
+      for (std::size_t i = 0; i < which.size(); ++i) {
+        which[i]->H.resize(n, n);
+        matrices[i] = {which[i]->t, progress.x(which[i]->t), which[i]->H.data()};
+      }
+      onBackendH = backend_.gaussNewtonMatrices(L, matrices, free, hessianStride);
     }
     forEach(which, [&](State& s) {
       const double* x = progress.x(s.t);
@@ -68,7 +78,7 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
         // The backend's gradient is dE/dx = 2 J^T r; the system's g is J^T r.
         s.g.resize(n);
         for (int q = 0; q < n; ++q) s.g[q] = 0.5 * s.grad[std::size_t(free[q])];
-        gaussNewtonMatrix(btf_, s.t, L, x, free, s.H, hessianStride);
+        if (!onBackendH) gaussNewtonMatrix(btf_, s.t, L, x, free, s.H, hessianStride);
       } else {
         s.Eerr = gaussNewtonSystem(btf_, s.t, L, x, free, s.H, s.g, hessianStride);
       }

@@ -21,16 +21,21 @@ class CpuGradientBackend final : public GradientBackend {
   void evaluate(const ParameterLayout& layout, std::span<const EvalItem> items,
                 BlockMask gradientBlocks) override;
   void muSystems(const ParameterLayout& layout, std::span<const MuSystemItem> items) override;
+  // In the backend's precision from the bound data (CpuGaussNewtonKernel.h).
+  bool gaussNewtonMatrices(const ParameterLayout& layout, std::span<const GaussNewtonItem> items,
+                           std::span<const int> free, int stride) override;
 
   // Floating-point operations of one evaluation with the full gradient, from the
   // explicit count in CpuGradientBackend.cpp (used by bench/ for GFLOP/s).
   static double flopsPerEvaluation(int K, const ParameterLayout& layout);
 
   struct Data;
+  struct Subsample;
 
  private:
   Precision precision_;
   std::unique_ptr<Data> data_;
+  std::unique_ptr<Subsample> subsample_;  // of the Gauss-Newton matrix
 };
 
 }  // namespace lobe

@@ -30,6 +30,14 @@ struct MuSystemItem {
   double* B = nullptr;
 };
 
+// The Gauss-Newton matrix J^T J of E_err (Eq. 10) over the free parameters of a
+// batch call, from every s-th pair times s (gaussNewtonMatrix's, GaussNewtonSystem.h).
+struct GaussNewtonItem {
+  int texel = 0;
+  const double* x = nullptr;
+  double* H = nullptr;  // out: free.size()^2, column major (symmetric)
+};
+
 class GradientBackend {
  public:
   virtual ~GradientBackend() = default;
@@ -40,6 +48,13 @@ class GradientBackend {
   virtual void evaluate(const ParameterLayout& layout, std::span<const EvalItem> items,
                         BlockMask gradientBlocks) = 0;
   virtual void muSystems(const ParameterLayout& layout, std::span<const MuSystemItem> items) = 0;
+  // free: sorted layout indices. False where the backend has none; the caller then
+  // forms the matrices itself (gaussNewtonMatrix).
+  virtual bool gaussNewtonMatrices(const ParameterLayout& /*layout*/,
+                                   std::span<const GaussNewtonItem> /*items*/,
+                                   std::span<const int> /*free*/, int /*stride*/) {
+    return false;
+  }
 };
 
 }  // namespace lobe
