@@ -202,14 +202,18 @@ void gaussNewtonFromBlocks(const ParameterLayout& L, const double* x, const Gaus
   for (int j = 0; j < J; ++j)
     for (int c = 0; c < 3; ++c) mu(j, c) = x[L.mu(j, c)];
   // Assemble in the layout's order, then keep the free rows and columns. The
-  // subsample stands for all K pairs: every block times the stride.
+  // subsample stands for all K pairs: every block times the stride. Every entry
+  // of H is written below.
   const double s = double(std::max(1, stride));
   const int n = L.size();
-  MatrixXd H = MatrixXd::Zero(n, n);
+  thread_local MatrixXd H;
+  H.resize(n, n);
   const MatrixXd M = s * (mu * mu.transpose());
   for (int j = 0; j < J; ++j) {
     for (int jj = 0; jj < J; ++jj) {
-      for (int c = 0; c < 3; ++c) H(L.mu(j, c), L.mu(jj, c)) = s * B.GG(j, jj);
+      for (int c = 0; c < 3; ++c)  // a mu row is sqrt(w) G_j in its own channel only
+        for (int cc = 0; cc < 3; ++cc)
+          H(L.mu(j, c), L.mu(jj, cc)) = c == cc ? s * B.GG(j, jj) : 0.0;
       for (int p = 0; p < perLobe; ++p)
         for (int q = 0; q < perLobe; ++q)
           H(localIndex(L, j, p), localIndex(L, jj, q)) =

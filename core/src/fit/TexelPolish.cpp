@@ -45,8 +45,8 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
     Eigen::MatrixXd H;
     Eigen::VectorXd g, diag;
     std::vector<char> held;
-    std::vector<double> trial, grad;
-    double E = 0.0, Eerr = 0.0, Et = 0.0, damping = 1e-3;
+    std::vector<double> trial, grad, trialGrad;
+    double E = 0.0, Eerr = 0.0, Et = 0.0, EtErr = 0.0, damping = 1e-3;
     bool active = true, stalled = false;
   };
   const auto forEach = [](std::vector<State*>& which, auto&& fn) {
@@ -55,8 +55,9 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
   // E = E_err + E_addl when a prior is set (Eq. 9): the polish then stays in the
   // basin the smoothness keeps, instead of leaving it for E_err alone.
   bool onBackendH = false;
-  const auto systems = [&](std::vector<State*>& which) {
-    if (onBackend) {
+  // evaluated: E_err and g at x are those of the accepted trial point already.
+  const auto systems = [&](std::vector<State*>& which, bool evaluated) {
+    if (onBackend && !evaluated) {
       std::vector<EvalItem> items(which.size());
       for (std::size_t i = 0; i < which.size(); ++i) {
         which[i]->grad.assign(L.size(), 0.0);
@@ -64,6 +65,8 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
       }
       backend_.evaluate(L, items, freeBlocks);
       progress.outcome().evaluations += int(items.size());
+    }
+    if (onBackend) {
       // J^T J in the backend's SIMD lanes where it has them (CpuGradientBackend).
       std::vector<GaussNewtonItem> matrices(which.size());
       for (std::size_t i = 0; i < which.size(); ++i) {
@@ -85,17 +88,25 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
       s.E = s.Eerr + addPriorSystem(prior, L, s.t, x, free, s.H, s.g);
     });
   };
+  // On the backend a trial point's gradient comes in the same batch as its E: most
+  // trials are accepted, and an accepted one's system then needs no evaluation of
+  // its own (one backend pass per iteration instead of two; a rejected trial's
+  // gradient is the waste).
   const auto trialErrors = [&](std::vector<State*>& which) {
     if (onBackend) {
       std::vector<EvalItem> items(which.size());
-      for (std::size_t i = 0; i < which.size(); ++i)
-        items[i] = {which[i]->t, which[i]->trial.data(), &which[i]->Et, nullptr};
-      backend_.evaluate(L, items, BlockMask{});
+      for (std::size_t i = 0; i < which.size(); ++i) {
+        which[i]->trialGrad.assign(L.size(), 0.0);
+        items[i] = {which[i]->t, which[i]->trial.data(), &which[i]->EtErr,
+                    which[i]->trialGrad.data()};
+      }
+      backend_.evaluate(L, items, freeBlocks);
       progress.outcome().evaluations += int(items.size());
     }
     forEach(which, [&](State& s) {
       if (!onBackend)
-        s.Et = model::objective(L, s.trial.data(), btf_.sampling(), btf_.abrdf(s.t), nullptr);
+        s.EtErr = model::objective(L, s.trial.data(), btf_.sampling(), btf_.abrdf(s.t), nullptr);
+      s.Et = s.EtErr;
       if (prior) s.Et += prior->evaluate(L, s.t, s.trial.data(), nullptr, BlockMask::all());
     });
   };
@@ -140,7 +151,12 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
           A(q, q) = 1.0;
           rhs[q] = 0.0;
         }
-      const Eigen::VectorXd step = A.ldlt().solve(rhs);
+      // A is positive definite (H is J^T J, the damped diagonal positive): Cholesky,
+      // blocked, took a third of the time of the pivoted LDLT, which stays the
+      // fallback where rounding leaves A indefinite.
+      const Eigen::LLT<Eigen::MatrixXd> llt(A);
+      const Eigen::VectorXd step =
+          llt.info() == Eigen::Success ? Eigen::VectorXd(llt.solve(rhs)) : A.ldlt().solve(rhs);
       if (!step.allFinite()) {
         s.damping *= 4.0;
         continue;
@@ -163,7 +179,7 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
       states[i - b].t = texels[i];
       active.push_back(&states[i - b]);
     }
-    systems(active);
+    systems(active, false);
     for (int it = 0; it < iterations && !active.empty() && !progress.cancelled(); ++it) {
       forEach(active, prepare);
       std::vector<State*> pending = active, accepted;
@@ -182,6 +198,10 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
         for (State* s : trying) {
           if (s->Et < s->E) {
             std::copy(s->trial.begin(), s->trial.end(), progress.x(s->t));
+            if (onBackend) {
+              s->grad.swap(s->trialGrad);
+              s->Eerr = s->EtErr;
+            }
             s->damping = std::max(s->damping / 3.0, 1e-9);
             s->stalled = s->E - s->Et <= 1e-12 * s->E;
             accepted.push_back(s);
@@ -191,7 +211,7 @@ void TexelFitter::polish(const std::vector<int>& texels, std::vector<double>& pa
           }
         }
       }
-      systems(accepted);
+      systems(accepted, onBackend);
       std::vector<State*> next;
       for (State* s : accepted) {
         progress.setError(s->t, s->Eerr);
