@@ -209,20 +209,23 @@ void gaussNewtonFromBlocks(const ParameterLayout& L, const double* x, const Gaus
   thread_local MatrixXd H;
   H.resize(n, n);
   const MatrixXd M = s * (mu * mu.transpose());
+  std::vector<int> local(std::size_t(J * perLobe));  // localIndex, in the blocks' order
+  for (int j = 0; j < J; ++j)
+    for (int q = 0; q < perLobe; ++q) local[j * perLobe + q] = localIndex(L, j, q);
   for (int j = 0; j < J; ++j) {
     for (int jj = 0; jj < J; ++jj) {
       for (int c = 0; c < 3; ++c)  // a mu row is sqrt(w) G_j in its own channel only
         for (int cc = 0; cc < 3; ++cc)
           H(L.mu(j, c), L.mu(jj, cc)) = c == cc ? s * B.GG(j, jj) : 0.0;
-      for (int p = 0; p < perLobe; ++p)
-        for (int q = 0; q < perLobe; ++q)
-          H(localIndex(L, j, p), localIndex(L, jj, q)) =
+      for (int q = 0; q < perLobe; ++q)
+        for (int p = 0; p < perLobe; ++p)
+          H(local[j * perLobe + p], local[jj * perLobe + q]) =
               M(j, jj) * B.SDD(j * perLobe + p, jj * perLobe + q);
       for (int c = 0; c < 3; ++c)
         for (int q = 0; q < perLobe; ++q) {
           const double h = s * B.GD(j, jj * perLobe + q) * mu(jj, c);
-          H(L.mu(j, c), localIndex(L, jj, q)) = h;
-          H(localIndex(L, jj, q), L.mu(j, c)) = h;
+          H(L.mu(j, c), local[jj * perLobe + q]) = h;
+          H(local[jj * perLobe + q], L.mu(j, c)) = h;
         }
     }
   }
@@ -232,8 +235,8 @@ void gaussNewtonFromBlocks(const ParameterLayout& L, const double* x, const Gaus
     for (int j = 0; j < J; ++j) {
       for (int q = 0; q < perLobe; ++q) {
         const double h = s * B.AD(i, j * perLobe + q);
-        H(ai, localIndex(L, j, q)) = h;
-        H(localIndex(L, j, q), ai) = h;
+        H(ai, local[j * perLobe + q]) = h;
+        H(local[j * perLobe + q], ai) = h;
       }
       for (int c = 0; c < 3; ++c) {
         const double h = s * B.AG(i, 3 * j + c);
