@@ -206,8 +206,12 @@ void gaussNewtonFromBlocks(const ParameterLayout& L, const double* x, const Gaus
   // of H is written below.
   const double s = double(std::max(1, stride));
   const int n = L.size();
-  thread_local MatrixXd H;
-  H.resize(n, n);
+  // With every parameter free (the optimized parameterization) H is the output.
+  bool all = free.size() == std::size_t(n);
+  for (std::size_t a = 0; all && a < free.size(); ++a) all = free[a] == int(a);
+  thread_local MatrixXd layoutH;
+  if (!all) layoutH.resize(n, n);
+  Eigen::Map<MatrixXd> H(all ? Hfree : layoutH.data(), n, n);
   const MatrixXd M = s * (mu * mu.transpose());
   std::vector<int> local(std::size_t(J * perLobe));  // localIndex, in the blocks' order
   for (int j = 0; j < J; ++j)
@@ -245,6 +249,7 @@ void gaussNewtonFromBlocks(const ParameterLayout& L, const double* x, const Gaus
       }
     }
   }
+  if (all) return;
   const std::size_t nf = free.size();
   for (std::size_t a = 0; a < nf; ++a)
     for (std::size_t b = 0; b < nf; ++b) Hfree[a + b * nf] = H(free[a], free[b]);
