@@ -25,13 +25,15 @@ using lobe::testing::CliResult;
 using lobe::testing::slurp;
 using nlohmann::json;
 
-// Two fits (4x4 texels, J = 2, one pass, optimized and fixed: about 3 s each) and one eval with
+// Two fits (16x16 texels, J = 4, one pass, optimized and fixed: a few seconds each) and one eval with
 // both baselines, shared by every test of the suite.
 class CliReport : public lobe::testing::CliSuiteTest<CliReport> {
  protected:
   static void SetUpTestSuite() {
     CliSuiteTest::SetUpTestSuite();
-    const std::string fit = "fit @default:4 --lobes 2 --passes 1 ";
+    // 16x16, J = 4: the finest level lasts several trace intervals (0.25 s); a
+    // 4x4 or 8x8 one can end within one and plot as one point.
+    const std::string fit = "fit @default:16 --lobes 4 --passes 1 ";
     setup_ = lobe(fit + "-o " + path("opt.lobe") + " --report " + path("opt.json"));
     if (setup_.code == 0)
       setup_ =
@@ -58,7 +60,7 @@ class CliReport : public lobe::testing::CliSuiteTest<CliReport> {
 
 TEST_F(CliReport, SvgDrawsBothFitsAndBothBaselines) {
   const std::string svg = path("plot.svg");
-  const CliResult r = lobe("report " + runs() + " -o " + svg + " --title 'Default sample, 4x4'" +
+  const CliResult r = lobe("report " + runs() + " -o " + svg + " --title 'Default sample, 16x16'" +
                            " --labels optimized,fixed,PCA,Tucker");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out, svg + "\n");
@@ -99,7 +101,7 @@ TEST_F(CliReport, SvgDrawsBothFitsAndBothBaselines) {
   // The text is drawn as glyphs, and is the title and the description of the SVG.
   EXPECT_GT(lobe::testing::svgGlyphOrigins(text).size(), 100u);
   EXPECT_NE(text.find("<desc>SE ratio (%) against wall time (s)\n"), std::string::npos);
-  EXPECT_NE(text.find("<title>Default sample, 4x4</title>"), std::string::npos);
+  EXPECT_NE(text.find("<title>Default sample, 16x16</title>"), std::string::npos);
   // Legend rows carry the labels and the final figures of each report.
   // Three significant digits, as the legend writes them.
   const double final = opt.at("se_ratio_percent").get<double>();
@@ -126,8 +128,8 @@ TEST_F(CliReport, DefaultLabelsNameTheFileAndTheFit) {
   const std::string svg = path("default.svg");
   ASSERT_EQ(lobe("report " + path("opt.json") + " " + path("fixed.json") + " -o " + svg).code, 0);
   const std::string text = slurp(svg);
-  EXPECT_NE(text.find("\nopt.json J=2 Np=3 optimized cpu:  SE "), std::string::npos);
-  EXPECT_NE(text.find("\nfixed.json J=2 Np=3 fixed cpu:  SE "), std::string::npos);
+  EXPECT_NE(text.find("\nopt.json J=4 Np=3 optimized cpu:  SE "), std::string::npos);
+  EXPECT_NE(text.find("\nfixed.json J=4 Np=3 fixed cpu:  SE "), std::string::npos);
 }
 
 TEST_F(CliReport, BadInputIsExitTwoWithOneLineNamingTheFileAndKey) {

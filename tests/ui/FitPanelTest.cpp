@@ -56,7 +56,7 @@ class FitPanelTest : public QObject {
 
 void FitPanelTest::startFitsWithoutStallingAndUndoes() {
   StudioDocument doc;
-  doc.openInput("@default:4");
+  doc.openInput("@default:8");  // 8x8: a fit long enough for the chart to grow (4x4 ends in ~0.1 s)
   FitPanel panel(&doc);
   ErrorMapView map(&doc);
   map.setController(panel.controller());

@@ -255,6 +255,18 @@ FitJobResult FitJob::fitRound(const FitJobEvents& events) {
   run.glRenderer = backend_.glRenderer;
   run.threads = spec_.threads;
   Project project = assembleProject(fitter, state_, run, backend, inputMax_);
+  if (s.editable) {
+    // Storage solved mu again (project/StoredParameters.h), which can swap two lobes
+    // of nearly equal energy: the order is taken once more on what is kept.
+    const ParameterLayout L = s.layout();
+    const std::vector<int> slot = energyOrder(L, project.params);
+    const auto permute = [&](std::vector<double>& level) {
+      for (std::size_t t = 0; t + std::size_t(L.size()) <= level.size(); t += std::size_t(L.size()))
+        permuteLobes(L, slot, level.data() + t);
+    };
+    permute(project.params);
+    for (ProjectLevel& level : project.levels) permute(level.params);
+  }
   json& report = project.report;
   if (growing_) {
     report["model_selection"] = selection_;

@@ -52,9 +52,11 @@ void ErrorMapView::setController(FitController* controller) {
   controller_ = controller;
   if (!controller) return;
   connect(controller, &FitController::levelErrors, this, &ErrorMapView::setErrors);
-  // The finished fit's project keeps its map, so a saved project shows it again.
+  // The finished fit's project keeps its map, so a saved project shows it again:
+  // that of the parameters as kept (project/StoredParameters.h), which the view
+  // then shows; a project without one takes the fit's last map.
   connect(controller, &FitController::finished, this, [this] {
-    if (showsFinest() && !stale_) doc_->setErrorMap(errors_);
+    if (!showProjectMap() && showsFinest() && !stale_) doc_->setErrorMap(errors_);
   });
   // A cancelled fit leaves the project as it was, and so its map.
   connect(controller, &FitController::cancelled, this, [this] {

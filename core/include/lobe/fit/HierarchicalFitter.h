@@ -61,11 +61,11 @@ struct HierarchySettings {
   // prior included: on E_err alone the polish leaves the smooth basin and
   // filtered rendering breaks), with E, its gradient and the trial points from
   // the backend's kernel and the Gauss-Newton matrix from every
-  // polishHessianStride-th pair (TexelFitter::Effort::lmOnBackend). 0.3 by
-  // default: at 32^2 it lowers the SE ratio by 9-15 % for 25 % more time, and a
-  // 256^2 fit with it stays within its 600 s budget (487 s, 11.94 -> 10.27 %);
-  // 1 gains twice as much at 32^2 but would take about 1600 s at 256^2.
-  double polishFraction = 0.3;
+  // polishHessianStride-th pair (TexelFitter::Effort::lmOnBackend). Every texel
+  // (1) by default since the matrix comes from the kernel's float lanes: a
+  // 256^2 fit ends at 8.78 % in 577 s against 10.27 % in 487 s with 0.3 before
+  // (docs/BENCHMARKS.md, "The end game on every texel by default").
+  double polishFraction = 1.0;
   int polishIterations = 10;
   int polishHessianStride = 8;
   // In the first pass of such a level, the rescueFraction with the largest
