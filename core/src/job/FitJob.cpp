@@ -237,15 +237,6 @@ FitJobResult FitJob::fitRound(const FitJobEvents& events) {
     events.state(fitter, state_);
   }
 
-  // Editable fits: lobe j is the j-th largest by mean energy, one order for every
-  // texel of every level, so that the order never differs between neighbours.
-  if (s.editable && state_.done && !state_.params.empty()) {
-    const ParameterLayout L = s.layout();
-    const std::vector<int> slot = energyOrder(L, state_.params.back());
-    for (std::vector<double>& level : state_.params)
-      for (std::size_t t = 0; t + std::size_t(L.size()) <= level.size(); t += std::size_t(L.size()))
-        permuteLobes(L, slot, level.data() + t);
-  }
   FitRunInfo run;
   run.input = spec_.input;
   run.settings = s;
@@ -255,9 +246,10 @@ FitJobResult FitJob::fitRound(const FitJobEvents& events) {
   run.glRenderer = backend_.glRenderer;
   run.threads = spec_.threads;
   Project project = assembleProject(fitter, state_, run, backend, inputMax_);
-  if (s.editable) {
-    // Storage solved mu again (project/StoredParameters.h), which can swap two lobes
-    // of nearly equal energy: the order is taken once more on what is kept.
+  // Editable fits: lobe j is the j-th largest by mean energy of what is kept (storage
+  // solves mu again, project/StoredParameters.h), one order for every texel of every
+  // level, so that the order never differs between neighbours.
+  if (s.editable && state_.done) {
     const ParameterLayout L = s.layout();
     const std::vector<int> slot = energyOrder(L, project.params);
     const auto permute = [&](std::vector<double>& level) {
@@ -266,6 +258,7 @@ FitJobResult FitJob::fitRound(const FitJobEvents& events) {
     };
     permute(project.params);
     for (ProjectLevel& level : project.levels) permute(level.params);
+    for (std::vector<double>& level : state_.params) permute(level);
   }
   json& report = project.report;
   if (growing_) {

@@ -139,7 +139,6 @@ Project loadProject(const std::string& path) {
 }
 
 double roundToHalf(double v) {
-  constexpr double kHalfMax = 65504.0;  // the largest finite half
   if (std::isfinite(v)) v = std::clamp(v, -kHalfMax, kHalfMax);
   return double(float(Imath::half(float(v))));
 }

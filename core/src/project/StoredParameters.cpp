@@ -98,8 +98,8 @@ StoredParameters storeAsHalf(const TexelStore& store, const FitSettings& setting
   const int rows = int(std::clamp<std::size_t>(bandTexels / std::size_t(W), 1, std::size_t(H)));
   const double bMax = settings.muBoundScale * inputMax;
   // Within half's finite range: an HDR input's bound can pass it.
-  const double upper = std::min(bMax, 65504.0);
-  const double lower = std::max(settings.muLower(bMax), -65504.0);
+  const double upper = std::min(bMax, kHalfMax);
+  const double lower = std::max(settings.muLower(bMax), -kHalfMax);
 
   StoredParameters out;
   out.params = quantiseToHalf(L, params);

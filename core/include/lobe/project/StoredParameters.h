@@ -19,6 +19,9 @@ namespace lobe {
 
 class TexelStore;
 
+// The largest finite half float.
+constexpr double kHalfMax = 65504.0;
+
 // The nearest half-float value; finite numbers beyond half's range take its
 // largest finite value (+-65504) instead of infinity (quantiseToHalf rounds so).
 double roundToHalf(double v);
